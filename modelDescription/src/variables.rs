@@ -1,0 +1,191 @@
+//! The declarative variable table shared by the FMI runtime and the XML generator.
+
+/// FMI 2.0 `causality`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+/// FMI 2.0 `variability`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// FMI 2.0 `initial`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// Typed accessors into the model struct `M`. Plain `fn` pointers (non-capturing closures), so a
+/// table is a `static`.
+pub enum Access<M: 'static> {
+    Real {
+        get: fn(&M) -> f64,
+        /// `None` for variables that cannot be set (outputs, calculated parameters).
+        set: Option<fn(&mut M, f64)>,
+    },
+    Integer {
+        get: fn(&M) -> i32,
+        set: Option<fn(&mut M, i32)>,
+    },
+    Boolean {
+        get: fn(&M) -> bool,
+        set: Option<fn(&mut M, bool)>,
+    },
+}
+
+/// The FMI base type of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// Inclusive/exclusive numeric bounds, enforced by the runtime on every set and declared in the
+/// XML (`min`/`max` attributes are inclusive in FMI; an exclusive bound is declared in the
+/// description text and enforced at run time).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// `true`: the value must be strictly greater than `min`.
+    pub min_exclusive: bool,
+}
+
+impl Range {
+    pub const ANY: Range = Range { min: None, max: None, min_exclusive: false };
+    /// `> 0`.
+    pub const POSITIVE: Range = Range { min: Some(0.0), max: None, min_exclusive: true };
+    /// `>= 0`.
+    pub const NON_NEGATIVE: Range = Range { min: Some(0.0), max: None, min_exclusive: false };
+    pub const fn closed(min: f64, max: f64) -> Range {
+        Range { min: Some(min), max: Some(max), min_exclusive: false }
+    }
+
+    /// `Ok` if `x` lies in the range; otherwise a human readable reason.
+    pub fn check(&self, x: f64) -> Result<(), String> {
+        if let Some(lo) = self.min {
+            if self.min_exclusive && !(x > lo) {
+                return Err(format!("must be > {lo}"));
+            }
+            if !self.min_exclusive && !(x >= lo) {
+                return Err(format!("must be >= {lo}"));
+            }
+        }
+        if let Some(hi) = self.max {
+            if !(x <= hi) {
+                return Err(format!("must be <= {hi}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One row of the variable table.
+pub struct Variable<M: 'static> {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// `None`: no `initial` attribute (FMI default for the causality/variability combination).
+    pub initial: Option<Initial>,
+    /// SI unit, by name; must be one of [`crate::units`]'s known units (checked when rendering).
+    pub unit: Option<&'static str>,
+    /// Start value (as f64 for Real, Integer and Boolean alike: 0/1 for Boolean). The runtime
+    /// applies it through the setter at instantiation and at `fmi2Reset`, so the model struct
+    /// has no second copy of the defaults.
+    pub start: Option<f64>,
+    pub range: Range,
+    /// For outputs: names of the inputs this output depends on *directly* (feed-through), and
+    /// for continuous-time outputs, the names of the continuous states it depends on.
+    /// Rendered as `ModelStructure/Outputs/Unknown/@dependencies`.
+    pub depends_on: &'static [&'static str],
+    /// For a state derivative (Model Exchange, roadmap): the name of the state it is the
+    /// derivative of.
+    pub derivative_of: Option<&'static str>,
+    pub access: Access<M>,
+}
+
+impl<M> Variable<M> {
+    pub fn base_type(&self) -> BaseType {
+        match self.access {
+            Access::Real { .. } => BaseType::Real,
+            Access::Integer { .. } => BaseType::Integer,
+            Access::Boolean { .. } => BaseType::Boolean,
+        }
+    }
+    pub fn settable(&self) -> bool {
+        match self.access {
+            Access::Real { set, .. } => set.is_some(),
+            Access::Integer { set, .. } => set.is_some(),
+            Access::Boolean { set, .. } => set.is_some(),
+        }
+    }
+}
+
+/// The value reference of the variable at `index` in a table. The single rule, used by the
+/// runtime and the XML writer alike.
+pub const fn value_reference(index: usize) -> u32 {
+    index as u32
+}
+
+/// A log category declared in the XML and honoured by `fmi2SetDebugLogging`.
+#[derive(Clone, Copy, Debug)]
+pub struct LogCategory {
+    pub name: &'static str,
+    pub description: &'static str,
+}
+
+/// `DefaultExperiment`.
+#[derive(Clone, Copy, Debug)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub tolerance: f64,
+    pub step_size: f64,
+}
+
+/// Capability flags of the Co-Simulation interface, rendered as attributes. They must say
+/// exactly what the runtime implements.
+#[derive(Clone, Copy, Debug)]
+pub struct CoSimulationCapabilities {
+    pub can_handle_variable_communication_step_size: bool,
+    pub can_interpolate_inputs: bool,
+    pub max_output_derivative_order: u32,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+    pub provides_directional_derivative: bool,
+    pub can_be_instantiated_only_once_per_process: bool,
+    pub needs_execution_tool: bool,
+    pub can_not_use_memory_management_functions: bool,
+}
+
+/// Everything about an FMU that is not a variable.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    /// Also the name of the shared library inside the archive.
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub author: &'static str,
+    pub version: &'static str,
+    pub copyright: &'static str,
+    pub license: &'static str,
+    pub log_categories: &'static [LogCategory],
+    pub default_experiment: DefaultExperiment,
+    pub co_simulation: CoSimulationCapabilities,
+}
