@@ -1,1 +1,31 @@
-//! FMI 2.0 runtime.
+//! The FMI 2.0 Co-Simulation C API, written once for every FMU of this project.
+//!
+//! An FMU crate implements [`Model`] (physics + one declarative variable table) and invokes
+//! [`export_fmi2!`] once; everything the C side sees is here:
+//! * [`types`]: the `#[repr(C)]` FMI 2.0 types;
+//! * [`state`]: the call-sequence state machine, one allowed-state mask per function;
+//! * [`instance`]: the instance and the guard (state check, panic catching, error logging);
+//! * [`lifecycle`], [`values`], [`fmu_state`], [`cosim`]: the functions, by group;
+//! * [`snapshot`]: FMU states and their versioned byte format;
+//! * [`logging`]: the environment's logger, log categories;
+//! * [`export`]: the `#[no_mangle]` entry points.
+
+pub mod cosim;
+pub mod export;
+pub mod fmu_state;
+pub mod instance;
+pub mod lifecycle;
+pub mod logging;
+pub mod model;
+pub mod snapshot;
+pub mod state;
+pub mod types;
+pub mod values;
+
+pub use model::Model;
+pub use model_description;
+
+/// The GUID of model `M`, derived from its generated model description.
+pub fn guid_of<M: Model>() -> Result<String, String> {
+    model_description::guid(M::info(), M::variables()).map_err(|e| e.to_string())
+}

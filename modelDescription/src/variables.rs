@@ -189,3 +189,103 @@ pub struct ModelInfo {
     pub default_experiment: DefaultExperiment,
     pub co_simulation: CoSimulationCapabilities,
 }
+
+/// Constructors for the common rows, so a table reads as a list of declarations.
+impl<M: 'static> Variable<M> {
+    /// A fixed Real parameter with an exact start value.
+    pub const fn parameter(
+        name: &'static str,
+        unit: &'static str,
+        start: f64,
+        range: Range,
+        description: &'static str,
+        get: fn(&M) -> f64,
+        set: fn(&mut M, f64),
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            unit: Some(unit),
+            start: Some(start),
+            range,
+            depends_on: &[],
+            derivative_of: None,
+            access: Access::Real { get, set: Some(set) },
+        }
+    }
+
+    /// A fixed Integer parameter with an exact start value and an inclusive range.
+    pub const fn integer_parameter(
+        name: &'static str,
+        start: i32,
+        min: i32,
+        max: i32,
+        description: &'static str,
+        get: fn(&M) -> i32,
+        set: fn(&mut M, i32),
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            unit: None,
+            start: Some(start as f64),
+            range: Range::closed(min as f64, max as f64),
+            depends_on: &[],
+            derivative_of: None,
+            access: Access::Integer { get, set: Some(set) },
+        }
+    }
+
+    /// A continuous Real input with a start value.
+    pub const fn input(
+        name: &'static str,
+        unit: &'static str,
+        start: f64,
+        description: &'static str,
+        get: fn(&M) -> f64,
+        set: fn(&mut M, f64),
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            unit: Some(unit),
+            start: Some(start),
+            range: Range::ANY,
+            depends_on: &[],
+            derivative_of: None,
+            access: Access::Real { get, set: Some(set) },
+        }
+    }
+
+    /// A continuous Real output; `depends_on` lists the inputs it depends on directly.
+    pub const fn output(
+        name: &'static str,
+        unit: &'static str,
+        depends_on: &'static [&'static str],
+        description: &'static str,
+        get: fn(&M) -> f64,
+    ) -> Self {
+        Variable {
+            name,
+            description,
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            initial: None,
+            unit: Some(unit),
+            start: None,
+            range: Range::ANY,
+            depends_on,
+            derivative_of: None,
+            access: Access::Real { get, set: None },
+        }
+    }
+}

@@ -1,0 +1,69 @@
+//! Logging through the environment's `fmi2CallbackLogger`, always as `logger(..., "%s", msg)`,
+//! so a `%` in a message can never be interpreted by the environment's printf.
+
+use crate::types::*;
+use model_description::LogCategory;
+use std::ffi::CString;
+
+/// The categories every FMU of this project declares, in this order.
+pub const LOG_CATEGORIES: &[LogCategory] = &[
+    LogCategory { name: "logStatusError", description: "Errors: rejected calls and arguments, failed steps (always reported)" },
+    LogCategory { name: "logStatusWarning", description: "Warnings (always reported)" },
+    LogCategory { name: "logEvents", description: "State-machine transitions and road events" },
+    LogCategory { name: "logCalls", description: "Every FMI function call with its arguments" },
+];
+pub const CAT_ERROR: usize = 0;
+pub const CAT_WARNING: usize = 1;
+pub const CAT_EVENTS: usize = 2;
+pub const CAT_CALLS: usize = 3;
+
+/// The environment's logger, a copy of the callbacks and the per-category switches.
+pub struct Logger {
+    pub callbacks: fmi2CallbackFunctions,
+    pub instance_name: CString,
+    pub logging_on: bool,
+    pub enabled: [bool; LOG_CATEGORIES.len()],
+}
+
+impl Logger {
+    pub fn new(callbacks: fmi2CallbackFunctions, instance_name: CString, logging_on: bool) -> Self {
+        Logger { callbacks, instance_name, logging_on, enabled: [logging_on; LOG_CATEGORIES.len()] }
+    }
+
+    /// Errors and warnings are always reported; other categories only when debug logging is on
+    /// for them.
+    pub fn log(&self, status: fmi2Status, category: usize, message: &str) {
+        let always = matches!(status, fmi2Error | fmi2Fatal | fmi2Warning);
+        if !always && !(self.logging_on && self.enabled[category]) {
+            return;
+        }
+        emit(&self.callbacks, &self.instance_name, status, LOG_CATEGORIES[category].name, message);
+    }
+
+    pub fn error(&self, message: &str) {
+        self.log(fmi2Error, CAT_ERROR, message);
+    }
+
+    pub fn wants(&self, category: usize) -> bool {
+        self.logging_on && self.enabled[category]
+    }
+}
+
+/// Call the logger, if any, with `"%s"` and the message. Interior NULs are replaced.
+pub fn emit(callbacks: &fmi2CallbackFunctions, instance_name: &CString, status: fmi2Status, category: &str, message: &str) {
+    let Some(logger) = callbacks.logger else { return };
+    let msg = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
+    let cat = CString::new(category).unwrap_or_default();
+    // SAFETY: `logger` is the environment's fmi2CallbackLogger; all strings are valid,
+    // NUL-terminated and outlive the call; the format string consumes exactly one `char*`.
+    unsafe {
+        logger(
+            callbacks.componentEnvironment,
+            instance_name.as_ptr(),
+            status,
+            cat.as_ptr(),
+            c"%s".as_ptr(),
+            msg.as_ptr(),
+        );
+    }
+}

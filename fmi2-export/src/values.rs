@@ -1,0 +1,165 @@
+//! `fmi2GetReal/Integer/Boolean/String` and `fmi2SetReal/Integer/Boolean/String`, all through
+//! the model's variable table. A set is atomic: every element is checked (value reference,
+//! type, whether it may be set in the current state, finite, in range) before any is applied.
+
+use crate::instance::{Fail, Instance, c_slice, c_slice_mut, guard, reject};
+use crate::model::Model;
+use crate::state::{FmuState, allowed};
+use crate::types::*;
+use model_description::{Access, BaseType, Causality, Variability, Variable};
+
+fn lookup<M: Model>(vr: fmi2ValueReference, want: BaseType) -> Result<&'static Variable<M>, Fail> {
+    let vars = M::variables();
+    let Some(v) = vars.get(vr as usize) else {
+        return reject(format!("unknown value reference {vr} (`{}` has value references 0..={})", M::info().model_identifier, vars.len().saturating_sub(1)));
+    };
+    if v.base_type() != want {
+        return reject(format!("value reference {vr} is `{}`, a {:?} variable, not {:?}", v.name, v.base_type(), want));
+    }
+    Ok(v)
+}
+
+fn check_settable<M: Model>(inst: &Instance<M>, vr: fmi2ValueReference, v: &Variable<M>) -> Result<(), Fail> {
+    if !v.settable() || matches!(v.causality, Causality::Output | Causality::Local | Causality::CalculatedParameter | Causality::Independent) {
+        return reject(format!("variable `{}` (vr {vr}) has causality {:?} and cannot be set", v.name, v.causality));
+    }
+    if v.variability == Variability::Constant {
+        return reject(format!("variable `{}` (vr {vr}) is a constant", v.name));
+    }
+    if inst.state == FmuState::StepComplete && !(v.causality == Causality::Input || v.variability == Variability::Tunable) {
+        return reject(format!(
+            "variable `{}` (vr {vr}) is a {:?} {:?} and cannot be set after initialization (only inputs and tunable parameters can)",
+            v.name, v.variability, v.causality
+        ));
+    }
+    Ok(())
+}
+
+fn check_value<M: Model>(vr: fmi2ValueReference, v: &Variable<M>, x: f64, shown: &dyn std::fmt::Display) -> Result<(), Fail> {
+    if !x.is_finite() {
+        return reject(format!("variable `{}` (vr {vr}): value {shown} is not finite", v.name));
+    }
+    v.range.check(x).map_err(|why| Fail::Reject(format!("variable `{}` (vr {vr}): value {shown} rejected, {why}", v.name)))
+}
+
+/// After a set before initialization is complete, the model recomputes its initial states.
+fn after_set<M: Model>(inst: &mut Instance<M>) {
+    if matches!(inst.state, FmuState::Instantiated | FmuState::InitializationMode) {
+        inst.model.initialize(inst.time);
+    }
+}
+
+macro_rules! getter {
+    ($fname:ident, $cname:literal, $ty:ty, $base:ident, $conv:expr) => {
+        #[doc = concat!("`", $cname, "`.")]
+        pub unsafe fn $fname<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *mut $ty) -> fmi2Status {
+            guard::<M>(c, $cname, allowed::GET_VARIABLE, |inst| {
+                let vrs = c_slice(vr, n, "vr")?;
+                let out = c_slice_mut(values, n, "value")?;
+                let mut vars = Vec::with_capacity(n);
+                for &r in vrs {
+                    vars.push(lookup::<M>(r, BaseType::$base)?);
+                }
+                for (o, v) in out.iter_mut().zip(vars) {
+                    if let Access::$base { get, .. } = v.access {
+                        *o = $conv(get(&inst.model));
+                    }
+                }
+                Ok(fmi2OK)
+            })
+        }
+    };
+}
+
+getter!(get_real, "fmi2GetReal", fmi2Real, Real, |x: f64| x);
+getter!(get_integer, "fmi2GetInteger", fmi2Integer, Integer, |x: i32| x);
+getter!(get_boolean, "fmi2GetBoolean", fmi2Boolean, Boolean, |x: bool| if x { fmi2True } else { fmi2False });
+
+/// `fmi2SetReal`.
+pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *const fmi2Real) -> fmi2Status {
+    guard::<M>(c, "fmi2SetReal", allowed::SET_VARIABLE, |inst| {
+        let vrs = c_slice(vr, n, "vr")?;
+        let xs = c_slice(values, n, "value")?;
+        let mut todo = Vec::with_capacity(n);
+        for (&r, &x) in vrs.iter().zip(xs) {
+            let v = lookup::<M>(r, BaseType::Real)?;
+            check_settable(inst, r, v)?;
+            check_value(r, v, x, &x)?;
+            todo.push((v, x));
+        }
+        for (v, x) in todo {
+            if let Access::Real { set: Some(set), .. } = v.access {
+                set(&mut inst.model, x);
+            }
+        }
+        after_set(inst);
+        Ok(fmi2OK)
+    })
+}
+
+/// `fmi2SetInteger`.
+pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *const fmi2Integer) -> fmi2Status {
+    guard::<M>(c, "fmi2SetInteger", allowed::SET_VARIABLE, |inst| {
+        let vrs = c_slice(vr, n, "vr")?;
+        let xs = c_slice(values, n, "value")?;
+        let mut todo = Vec::with_capacity(n);
+        for (&r, &x) in vrs.iter().zip(xs) {
+            let v = lookup::<M>(r, BaseType::Integer)?;
+            check_settable(inst, r, v)?;
+            check_value(r, v, x as f64, &x)?;
+            todo.push((v, x));
+        }
+        for (v, x) in todo {
+            if let Access::Integer { set: Some(set), .. } = v.access {
+                set(&mut inst.model, x);
+            }
+        }
+        after_set(inst);
+        Ok(fmi2OK)
+    })
+}
+
+/// `fmi2SetBoolean`.
+pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *const fmi2Boolean) -> fmi2Status {
+    guard::<M>(c, "fmi2SetBoolean", allowed::SET_VARIABLE, |inst| {
+        let vrs = c_slice(vr, n, "vr")?;
+        let xs = c_slice(values, n, "value")?;
+        let mut todo = Vec::with_capacity(n);
+        for (&r, &x) in vrs.iter().zip(xs) {
+            let v = lookup::<M>(r, BaseType::Boolean)?;
+            check_settable(inst, r, v)?;
+            todo.push((v, x != fmi2False));
+        }
+        for (v, x) in todo {
+            if let Access::Boolean { set: Some(set), .. } = v.access {
+                set(&mut inst.model, x);
+            }
+        }
+        after_set(inst);
+        Ok(fmi2OK)
+    })
+}
+
+/// `fmi2GetString`: these models have no String variables, so any value reference is unknown.
+pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *mut fmi2String) -> fmi2Status {
+    guard::<M>(c, "fmi2GetString", allowed::GET_VARIABLE, |_inst| {
+        let vrs = c_slice(vr, n, "vr")?;
+        c_slice_mut(values, n, "value")?;
+        match vrs.first() {
+            Some(r) => reject(format!("value reference {r} is not a String variable (`{}` has none)", M::info().model_identifier)),
+            None => Ok(fmi2OK),
+        }
+    })
+}
+
+/// `fmi2SetString`: as [`get_string`].
+pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *const fmi2String) -> fmi2Status {
+    guard::<M>(c, "fmi2SetString", allowed::SET_VARIABLE, |_inst| {
+        let vrs = c_slice(vr, n, "vr")?;
+        c_slice(values, n, "value")?;
+        match vrs.first() {
+            Some(r) => reject(format!("value reference {r} is not a String variable (`{}` has none)", M::info().model_identifier)),
+            None => Ok(fmi2OK),
+        }
+    })
+}

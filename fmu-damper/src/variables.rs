@@ -1,0 +1,61 @@
+//! The damper's one declarative variable table: value references (= row index), get/set,
+//! start values, ranges, units and `modelDescription.xml` all come from here.
+//!
+//! Default parameter values: see `docs/parameters.md` for the interpretation of the paper's
+//! printed set (`k_d = 5, k_wa = 80, k_wb = 80, rho = 10`, no units) and the evidence.
+
+use crate::dahl;
+use crate::model::MrDamper;
+use fmi2_export::logging::LOG_CATEGORIES;
+use model_description::{CoSimulationCapabilities, DefaultExperiment, ModelInfo, Range, Variable};
+
+pub static INFO: ModelInfo = ModelInfo {
+    model_name: "MR damper (viscous Dahl model)",
+    model_identifier: "mr_damper",
+    description: "Magnetorheological car damper, viscous Dahl model: F = k_d*v_rel + (k_wa + k_wb*u)*w, \
+                  dw/dt = rho*(v_rel - |v_rel|*w) (eq. (1)-(2) of 'Control Voltage Effect on Operational \
+                  Characteristics of Vehicle Magnetorheological Damper', Science and Technique 23(5), 2024). \
+                  F > 0 resists extension (v_rel > 0). w is integrated exactly for inputs held over a step.",
+    author: "mr-damper-fmu developers",
+    version: env!("CARGO_PKG_VERSION"),
+    copyright: "mr-damper-fmu developers",
+    license: "MIT OR Apache-2.0",
+    log_categories: LOG_CATEGORIES,
+    // The paper's bench: three cycles of the 1 Hz piston motion.
+    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 3.0, tolerance: 1e-6, step_size: 1e-3 },
+    co_simulation: CoSimulationCapabilities {
+        can_handle_variable_communication_step_size: true,
+        can_interpolate_inputs: false,
+        max_output_derivative_order: 0,
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: true,
+        provides_directional_derivative: false,
+        can_be_instantiated_only_once_per_process: false,
+        needs_execution_tool: false,
+        can_not_use_memory_management_functions: true,
+    },
+};
+
+/// Default Dahl parameters (SI). Documented in `docs/parameters.md`.
+pub const DEFAULT: dahl::DahlParameters = dahl::DahlParameters { k_d: 500.0, k_wa: 800.0, k_wb: 800.0, rho: 10.0 };
+
+pub static VARIABLES: &[Variable<MrDamper>] = &[
+    Variable::input("v_rel", "m/s", 0.0, "Piston velocity v_b - v_w, extension positive", |m| m.v_rel, |m, x| m.v_rel = x),
+    Variable::input("u", "V", 0.0, "Coil control voltage", |m| m.u, |m, x| m.u = x),
+    Variable::output(
+        "F",
+        "N",
+        &["v_rel", "u"],
+        "Damper force, eq. (1); positive resists extension: acts as -F on the body and +F on the wheel",
+        |m| m.force(),
+    ),
+    Variable::output("w", "1", &[], "Dahl hysteresis variable, eq. (2); |w| <= 1", |m| m.w),
+    Variable::output("P_coil", "W", &["u"], "Coil electrical power u^2/R_coil", |m| m.coil_power()),
+    Variable::output("E_dissipated", "J", &[], "Energy dissipated since the start time, integral of F*v_rel dt", |m| m.energy),
+    Variable::parameter("k_d", "N.s/m", DEFAULT.k_d, Range::NON_NEGATIVE, "Viscous coefficient (>= 0)", |m| m.params.k_d, |m, x| m.params.k_d = x),
+    Variable::parameter("k_wa", "N", DEFAULT.k_wa, Range::NON_NEGATIVE, "Hysteresis force at 0 V (>= 0)", |m| m.params.k_wa, |m, x| m.params.k_wa = x),
+    Variable::parameter("k_wb", "N/V", DEFAULT.k_wb, Range::NON_NEGATIVE, "Hysteresis force per volt of coil voltage (>= 0)", |m| m.params.k_wb, |m, x| m.params.k_wb = x),
+    Variable::parameter("rho", "1/m", DEFAULT.rho, Range::NON_NEGATIVE, "Hysteresis shape: dw/dt = rho*(v - |v|*w); 1/rho is the stroke over which w saturates (>= 0)", |m| m.params.rho, |m, x| m.params.rho = x),
+    Variable::parameter("R_coil", "Ohm", 1.0, Range::POSITIVE, "Coil resistance (> 0); the paper measures 1 Ohm at 29 degC", |m| m.r_coil, |m, x| m.r_coil = x),
+    Variable::parameter("w_start", "1", 0.0, Range::closed(-1.0, 1.0), "Hysteresis variable w at the start time (-1 <= w_start <= 1)", |m| m.w_start, |m, x| m.w_start = x),
+];

@@ -1,0 +1,5 @@
+//! Writes `dist/quarter_car.fmu` (and the unzipped `modelDescription.xml`) from the variable
+//! table and the shared library built next to this binary.
+fn main() {
+    model_description::package::package_main(&quarter_car::variables::INFO, quarter_car::variables::VARIABLES, "libquarter_car.so");
+}
