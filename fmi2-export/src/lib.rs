@@ -10,6 +10,9 @@
 //! * [`logging`]: the environment's logger, log categories;
 //! * [`export`]: the `#[no_mangle]` entry points.
 
+// FMI names (fmi2OK, fmi2DoStepStatus, ...) are used as constants in patterns.
+#![allow(non_upper_case_globals)]
+
 pub mod cosim;
 pub mod export;
 pub mod fmu_state;

@@ -22,7 +22,7 @@ pub(crate) fn c_str<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
 /// # Safety
 /// Pointer arguments must be NULL or valid as the FMI 2.0 standard requires.
 pub unsafe fn instantiate<M: Model>(
-    expected_guid: &'static str,
+    expected_guid: Result<&'static str, &'static str>,
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     fmu_guid: fmi2String,
@@ -51,6 +51,10 @@ pub unsafe fn instantiate<M: Model>(
             let kind = if fmu_type == fmi2ModelExchange { "fmi2ModelExchange".to_string() } else { format!("unknown type {fmu_type}") };
             return fail(format!("fmuType is {kind}, but `{id}` implements Co-Simulation only (fmi2CoSimulation)"));
         }
+        let expected_guid = match expected_guid {
+            Ok(g) => g,
+            Err(e) => return fail(format!("this binary cannot derive its GUID from its variable table: {e}")),
+        };
         match c_str(fmu_guid, "fmuGUID") {
             Err(e) => return fail(e),
             Ok(g) if g != expected_guid => {

@@ -3,7 +3,7 @@
 //! The aliases are the exact types bindgen produces from the official `fmi2TypesPlatform.h` /
 //! `fmi2FunctionTypes.h` (C enums become `c_uint`), so the exported functions can be checked
 //! against the `fmi-sys` bindings at compile time (see `tests/rust/signatures.rs`).
-#![allow(non_camel_case_types, non_upper_case_globals)]
+#![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
 
 use std::os::raw::{c_char, c_int, c_uint, c_void};
 

@@ -1,0 +1,472 @@
+//! The viscous Dahl model of the MR damper: eq. (1)-(2) of the paper.
+//!
+//! ```text
+//! F     = k_d*v + (k_wa + k_wb*u)*w         (1)  damper force [N]
+//! dw/dt = rho*(v - |v|*w)                   (2)  hysteresis variable [1]
+//! ```
+//!
+//! * `v` \[m/s\] piston velocity `v_b - v_w`, extension positive (see `docs/contract.md`);
+//! * `u` \[V\] coil voltage;
+//! * `w` \[1\] dimensionless Dahl hysteresis variable, `|w| <= 1` is invariant;
+//! * `F` \[N\] positive when it resists extension, so a passive damper has `F*v >= 0`.
+//!
+//! Eq. (2) is linear in `w` for a frozen `v`, so over a step with `v` and `u` held constant
+//! (zero-order hold, what a co-simulation master provides) it has a closed-form solution.
+//! [`step_exact`] implements it together with the exact dissipated energy; there is no
+//! integration error, only rounding.
+//!
+//! Eq. (2) is rate independent: `dw/dx = rho*(1 - sign(v)*w)` with `x` the stroke, which is
+//! why `rho` has the unit 1/m.
+
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the viscous Dahl model, eq. (1)-(2).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DahlParameters {
+    /// Viscous coefficient `k_d` \[N.s/m\].
+    pub k_d: f64,
+    /// Hysteresis (Coulomb-like) force at 0 V, `k_wa` \[N\].
+    pub k_wa: f64,
+    /// Hysteresis force per volt of coil voltage, `k_wb` \[N/V\].
+    pub k_wb: f64,
+    /// Hysteresis shape parameter `rho` \[1/m\]; `rho*|v|` is the rate at which `w` saturates.
+    pub rho: f64,
+}
+
+impl DahlParameters {
+    /// The values identified in the paper: `k_d = 5`, `k_wa = 80`, `k_wb = 80`, `rho = 10`
+    /// (quoted there together with `u = 0.3 V`).
+    pub const PAPER: DahlParameters = DahlParameters {
+        k_d: 5.0,
+        k_wa: 80.0,
+        k_wb: 80.0,
+        rho: 10.0,
+    };
+
+    /// Hysteresis force amplitude `k_wa + k_wb*u` \[N\] at coil voltage `u`.
+    pub fn hysteresis_gain(&self, u: f64) -> f64 {
+        self.k_wa + self.k_wb * u
+    }
+}
+
+/// Damper force, eq. (1): `F = k_d*v + (k_wa + k_wb*u)*w` \[N\].
+pub fn force(p: &DahlParameters, v: f64, u: f64, w: f64) -> f64 {
+    p.k_d * v + p.hysteresis_gain(u) * w
+}
+
+/// Rate of the hysteresis variable, eq. (2): `dw/dt = rho*(v - |v|*w)` \[1/s\].
+pub fn w_rate(p: &DahlParameters, v: f64, w: f64) -> f64 {
+    p.rho * (v - v.abs() * w)
+}
+
+/// Right-hand side of the Model-Exchange view with state `[w, E]`:
+/// `[dw/dt, dE/dt] = [rho*(v - |v|*w), F*v]`, `E` being the dissipated energy \[J\].
+pub fn derivatives(p: &DahlParameters, v: f64, u: f64, w: f64) -> [f64; 2] {
+    [w_rate(p, v, w), force(p, v, u, w) * v]
+}
+
+/// Result of [`step_exact`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DahlStep {
+    /// Hysteresis variable at the end of the step.
+    pub w: f64,
+    /// Energy dissipated during the step, `integral of F*v dt` \[J\].
+    pub energy: f64,
+}
+
+/// Exact solution of eq. (1)-(2) over a step of length `h >= 0` with `v` and `u` held constant.
+///
+/// With `a = rho*|v|` and `s = sign(v)`:
+///
+/// ```text
+/// w(h)   = s + (w0 - s)*exp(-a*h)
+/// energy = integral_0^h F*v dt
+///        = k_d*v^2*h + (k_wa + k_wb*u)*v*[ s*h + (w0 - s)*(1 - exp(-a*h))/a ]
+/// ```
+///
+/// Evaluated without cancellation, with `x = a*h`:
+/// * `w(h) = w0 + (s - w0)*phi(x)` with `phi(x) = 1 - exp(-x) = -expm1(-x)` for `x <= 1`
+///   (so the increment keeps full relative precision as `x -> 0`), and
+///   `s + (w0 - s)*exp(-x)` for `x > 1` (exactly `s` once `exp(-x)` underflows);
+/// * `integral of w dt = w0*h + (s - w0)*h*q(x)` with `q(x) = 1 - phi(x)/x`, evaluated by its
+///   alternating series `x/2 - x^2/6 + x^3/24 - ...` for `|x| < 1` and directly otherwise.
+///
+/// Nothing divides by `a`, so `a == 0` (`v == 0` or `rho == 0`) needs no special case: `w`
+/// stays `w0` and the energy is `(k_d*v + (k_wa + k_wb*u)*w0)*v*h`.
+///
+/// For `rho >= 0` the exact `w(h)` lies between `w0` and `s`; the result is clamped to that
+/// interval so rounding can never push `|w|` above 1. Non-finite inputs propagate as NaN/inf
+/// (never a panic).
+pub fn step_exact(p: &DahlParameters, v: f64, u: f64, w0: f64, h: f64) -> DahlStep {
+    let s = if v < 0.0 { -1.0 } else { 1.0 }; // irrelevant when v == 0 (then x == 0)
+    let x = p.rho * v.abs() * h;
+
+    let mut w = if x <= 1.0 {
+        w0 + (s - w0) * (-(-x).exp_m1())
+    } else {
+        s + (w0 - s) * (-x).exp()
+    };
+    if x >= 0.0 {
+        // The exact solution moves monotonically from w0 towards s.
+        let (lo, hi) = if w0 <= s { (w0, s) } else { (s, w0) };
+        if w < lo {
+            w = lo;
+        } else if w > hi {
+            w = hi;
+        }
+    }
+
+    let w_integral = w0 * h + (s - w0) * h * one_minus_phi_over_x(x);
+    let energy = p.k_d * v * v * h + p.hysteresis_gain(u) * v * w_integral;
+    DahlStep { w, energy }
+}
+
+/// `q(x) = 1 - (1 - exp(-x))/x = (x - 1 + exp(-x))/x`, accurate to a few ulps for all `x`.
+///
+/// `(1/h) * integral_0^h (1 - exp(-a t)) dt = q(a h)`; `q(0) = 0`, `q(x) -> 1` as `x -> inf`.
+fn one_minus_phi_over_x(x: f64) -> f64 {
+    if x.abs() < 1.0 {
+        // q(x) = (x/2)*(1 - (x/3)*(1 - (x/4)*(1 - ...))); the first omitted term is
+        // below x^20/21! < 2e-20 relative.
+        let mut acc = 1.0;
+        for n in (3..=21).rev() {
+            acc = 1.0 - x / f64::from(n) * acc;
+        }
+        0.5 * x * acc
+    } else {
+        1.0 + (-x).exp_m1() / x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{PI, TAU};
+
+    const P: DahlParameters = DahlParameters::PAPER;
+
+    /// Classical RK4 on `derivatives` with `n` equal steps, `v` and `u` constant.
+    fn rk4(p: &DahlParameters, v: f64, u: f64, w0: f64, h: f64, n: usize) -> (f64, f64) {
+        let dt = h / n as f64;
+        let (mut w, mut e) = (w0, 0.0);
+        for _ in 0..n {
+            let k1 = derivatives(p, v, u, w);
+            let k2 = derivatives(p, v, u, w + 0.5 * dt * k1[0]);
+            let k3 = derivatives(p, v, u, w + 0.5 * dt * k2[0]);
+            let k4 = derivatives(p, v, u, w + dt * k3[0]);
+            w += dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
+            e += dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
+        }
+        (w, e)
+    }
+
+    /// Energy scale of a step: what |F*v|*h can be at most.
+    fn energy_scale(p: &DahlParameters, v: f64, u: f64, h: f64) -> f64 {
+        (p.k_d * v * v + p.hysteresis_gain(u).abs() * v.abs()) * h
+    }
+
+    #[test]
+    fn force_and_rate_follow_eq_1_and_2() {
+        // F = 5*0.2 + (80 + 80*0.5)*0.25 = 1 + 30
+        assert!((force(&P, 0.2, 0.5, 0.25) - 31.0).abs() <= 1e-13);
+        // dw/dt = 10*(-0.2 - 0.2*0.25) = -2.5
+        assert!((w_rate(&P, -0.2, 0.25) - (-2.5)).abs() <= 1e-14);
+        let d = derivatives(&P, -0.2, 0.5, 0.25);
+        assert_eq!(d[0], w_rate(&P, -0.2, 0.25));
+        assert_eq!(d[1], force(&P, -0.2, 0.5, 0.25) * -0.2);
+    }
+
+    /// step_exact vs RK4 with a * dt <= 2e-3: RK4's own error is below 1e-13 relative.
+    /// Tolerance: |dw| <= 1e-11, |dE| <= 1e-10 * energy scale.
+    #[test]
+    fn step_exact_matches_fine_rk4() {
+        let params = [
+            P,
+            DahlParameters {
+                k_d: 0.0,
+                k_wa: 120.0,
+                k_wb: -30.0,
+                rho: 3.0,
+            },
+            DahlParameters {
+                k_d: 1500.0,
+                k_wa: 0.0,
+                k_wb: 200.0,
+                rho: 40.0,
+            },
+        ];
+        for p in &params {
+            for &v in &[0.3_f64, -0.05, 1.2, -2.0, 1e-4] {
+                for &u in &[0.0, 0.3, 2.0] {
+                    for &w0 in &[-1.0, -0.4, 0.0, 0.7, 1.0] {
+                        for &h in &[1e-3, 0.01, 0.1, 0.5] {
+                            let a = p.rho * v.abs();
+                            let n = ((a * h / 2e-3).ceil() as usize).max(200);
+                            let (w_ref, e_ref) = rk4(p, v, u, w0, h, n);
+                            let got = step_exact(p, v, u, w0, h);
+                            let ew = (got.w - w_ref).abs();
+                            let ee = (got.energy - e_ref).abs() / energy_scale(p, v, u, h);
+                            assert!(ew <= 1e-11, "w: {p:?} v={v} u={u} w0={w0} h={h}: {ew:e}");
+                            assert!(ee <= 1e-10, "E: {p:?} v={v} u={u} w0={w0} h={h}: {ee:e}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Against an independent high-order Taylor series in x = a*h (x <= 1e-2, 8 terms,
+    /// truncation < 1e-20) and the plain closed form where it has no cancellation (x >= 5).
+    /// Tolerance 2e-15 relative on w and on the energy. With w0 = 0 the first is a check of
+    /// the increment itself (w ~ 1e-20 must still carry 15 digits).
+    #[test]
+    fn step_exact_is_accurate_to_rounding_for_extreme_steps() {
+        let p = DahlParameters {
+            k_d: 0.0,
+            k_wa: 100.0,
+            k_wb: 0.0,
+            rho: 10.0,
+        };
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        for &v in &[1e-9_f64, -3e-4, 0.02, -0.7, 5.0] {
+            let s = v.signum();
+            let a = p.rho * v.abs();
+            for &w0 in &[-0.9, -0.25, 0.0, 0.6] {
+                for k in -12..=3 {
+                    let h = 10f64.powi(k);
+                    let x = a * h;
+                    let got = step_exact(&p, v, 0.0, w0, h);
+                    if x <= 1e-2 {
+                        // w - w0 = (s - w0) * (x - x^2/2 + x^3/6 - ...)
+                        // int w  = w0 h + (s - w0) h (x/2 - x^2/6 + x^3/24 - ...)
+                        let (mut phi, mut q, mut term) = (0.0, 0.0, 1.0);
+                        for n in 1..=8 {
+                            term *= -x / f64::from(n);
+                            phi -= term;
+                            q -= term / f64::from(n + 1);
+                        }
+                        let w_ref = w0 + (s - w0) * phi;
+                        let e_ref = p.k_wa * v * (w0 * h + (s - w0) * h * q);
+                        assert!(rel(got.w, w_ref) <= 2e-15, "w v={v} w0={w0} h={h}");
+                        assert!(rel(got.energy, e_ref) <= 2e-15, "E v={v} w0={w0} h={h}");
+                    } else if x >= 5.0 {
+                        let w_ref = s + (w0 - s) * (-x).exp();
+                        let e_ref = p.k_wa * v * (s * h + (w0 - s) * (1.0 - (-x).exp()) / a);
+                        assert!(rel(got.w, w_ref) <= 2e-15, "w v={v} w0={w0} h={h}");
+                        assert!(rel(got.energy, e_ref) <= 2e-15, "E v={v} w0={w0} h={h}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// |w| <= 1 is invariant, and w(h) lies between w0 and sign(v), over a grid that includes
+    /// extreme v (1e-300 .. 1e300) and h (1e-12 .. 1e3). Exact inequality, no tolerance.
+    #[test]
+    fn unit_bound_on_w_is_preserved() {
+        let w0s = [
+            -1.0,
+            -1.0 + f64::EPSILON,
+            -0.5,
+            0.0,
+            1e-300,
+            0.3,
+            1.0 - f64::EPSILON,
+            1.0,
+        ];
+        let vs = [0.0, 1e-300, 1e-12, 1e-3, 0.3, 1.0, 1e3, 1e12, 1e300];
+        for &rho in &[0.0, 1e-6, 10.0, 1e6] {
+            let p = DahlParameters { rho, ..P };
+            for &w0 in &w0s {
+                for &vm in &vs {
+                    for &v in &[vm, -vm] {
+                        for k in -12..=3 {
+                            let h = 10f64.powi(k);
+                            let w = step_exact(&p, v, 0.3, w0, h).w;
+                            let s = if v < 0.0 { -1.0 } else { 1.0 };
+                            assert!(w.abs() <= 1.0, "rho={rho} w0={w0} v={v} h={h}: w={w}");
+                            assert!(w >= w0.min(s) && w <= w0.max(s), "monotone: w={w}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Sinusoidal stroke x = A sin(2 pi f t), piston velocity zero-order held at the step's
+    /// average velocity (x(t_{k+1}) - x(t_k))/dt. With the velocity reversals on step
+    /// boundaries the hysteresis part is then exact, and its steady loop has the closed form
+    /// (w* = tanh(rho A) at the reversals):
+    ///   E_cycle = 2 c [ 2A - (1 + tanh(rho A)) (1 - exp(-2 rho A)) / rho ],  c = k_wa + k_wb u.
+    /// Checks: w periodic after the transient (1e-12), loop closes in force (1e-9 N),
+    /// cycle energy equals the closed form (1e-9 relative, k_d = 0), and with k_d > 0 the
+    /// viscous part k_d pi omega A^2 is added (1e-5 relative: ZOH loses O(dt^2) of it).
+    #[test]
+    fn steady_periodic_loop_converges_and_closes() {
+        let (amp, f) = (0.05, 1.0);
+        let omega = TAU * f;
+        let n = 4000; // steps per cycle, a multiple of 4 (reversals at T/4 and 3T/4)
+        let dt = 1.0 / (f * n as f64);
+        let x = |k: usize| amp * (omega * k as f64 * dt).sin();
+        let u = 0.3;
+        for &k_d in &[0.0, 5.0] {
+            let p = DahlParameters { k_d, ..P };
+            let c = p.hysteresis_gain(u);
+            let mut w = -0.8;
+            let mut cycles = Vec::new(); // (w at cycle start, F at cycle start, cycle energy)
+            for cycle in 0..25 {
+                let k0 = cycle * n;
+                let v0 = (x(k0 + 1) - x(k0)) / dt;
+                let (w_start, f_start) = (w, force(&p, v0, u, w));
+                let mut e = 0.0;
+                for k in k0..k0 + n {
+                    let v = (x(k + 1) - x(k)) / dt;
+                    let st = step_exact(&p, v, u, w, dt);
+                    w = st.w;
+                    e += st.energy;
+                }
+                cycles.push((w_start, f_start, e));
+            }
+            let (w_a, f_a, e_a) = cycles[cycles.len() - 2];
+            let (w_b, f_b, e_b) = cycles[cycles.len() - 1];
+            assert!((w_a - w_b).abs() <= 1e-12, "w not periodic: {w_a} vs {w_b}");
+            assert!(
+                (f_a - f_b).abs() <= 1e-9,
+                "loop does not close: {f_a} vs {f_b}"
+            );
+            // the first cycle started far from the loop: transients must have been visible
+            assert!((cycles[0].0 - w_b).abs() > 0.1);
+
+            let rho_a = p.rho * amp;
+            let e_hyst =
+                2.0 * c * (2.0 * amp - (1.0 + rho_a.tanh()) * (-(-2.0 * rho_a).exp_m1()) / p.rho);
+            let e_visc = k_d * PI * omega * amp * amp;
+            let expected = e_hyst + e_visc;
+            let tol = if k_d == 0.0 { 1e-9 } else { 1e-5 };
+            assert!(
+                ((e_b - expected) / expected).abs() <= tol,
+                "k_d={k_d}: cycle energy {e_b} vs closed form {expected}"
+            );
+            assert!(((e_a - e_b) / e_b).abs() <= 1e-11);
+        }
+    }
+
+    /// Passivity: V(w) = c w^2 / (2 rho) is a storage function of the Dahl element, so at every
+    /// instant E(t) >= V(w(t)) - V(w0) (tolerance 1e-12 J), and every whole cycle started from
+    /// w = 0 or at steady state dissipates E >= 0, for k_d >= 0 and c = k_wa + k_wb u >= 0.
+    #[test]
+    fn dissipated_energy_is_non_negative() {
+        let (amp, f, n) = (0.03, 2.0, 800);
+        let omega = TAU * f;
+        let dt = 1.0 / (f * n as f64);
+        for &(k_d, k_wa, k_wb, u) in &[
+            (0.0, 80.0, 80.0, 0.0),
+            (5.0, 80.0, 80.0, 2.0),
+            (0.0, 0.0, 50.0, 1.0),
+        ] {
+            let p = DahlParameters {
+                k_d,
+                k_wa,
+                k_wb,
+                rho: 10.0,
+            };
+            let c = p.hysteresis_gain(u);
+            let storage = |w: f64| c * w * w / (2.0 * p.rho);
+            for &w0 in &[-1.0, -0.3, 0.0, 0.5, 1.0] {
+                let mut w = w0;
+                let mut e_total = 0.0;
+                for cycle in 0..6 {
+                    let mut e_cycle = 0.0;
+                    for k in 0..n {
+                        let t = (cycle * n + k) as f64 * dt;
+                        let v = amp * omega * (omega * (t + 0.5 * dt)).cos();
+                        let st = step_exact(&p, v, u, w, dt);
+                        w = st.w;
+                        e_cycle += st.energy;
+                        e_total += st.energy;
+                        assert!(
+                            e_total >= storage(w) - storage(w0) - 1e-12,
+                            "passivity violated"
+                        );
+                    }
+                    if w0 == 0.0 || cycle >= 3 {
+                        assert!(e_cycle >= 0.0, "cycle {cycle} from w0={w0}: E={e_cycle}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// Large a*h: w reaches sign(v) to 1e-15 (x = 40) and exactly (x = 1e4).
+    #[test]
+    fn large_velocity_saturates_w() {
+        for &w0 in &[-1.0, -0.2, 0.0, 0.9, 1.0] {
+            for &v in &[1.0, -1.0] {
+                assert!((step_exact(&P, v, 0.0, w0, 4.0).w - v).abs() <= 1e-15);
+                assert_eq!(step_exact(&P, 1e3 * v, 0.0, w0, 1.0).w, v);
+            }
+        }
+        // Saturated force is then F = k_d v + c sign(v).
+        let w = step_exact(&P, -1e3, 1.0, 0.3, 1.0).w;
+        assert_eq!(force(&P, -1e3, 1.0, w), -5e3 - 160.0);
+    }
+
+    /// a*h = 1e-13: w matches w0 + dw/dt*h and the energy matches F(w0)*v*h to first order.
+    /// Tolerance: 1e-11 relative to the increment (the second-order terms are <= 1e-12 here),
+    /// plus 2 ulp of w0 for the rounding of w itself. From w0 = 0 a naive
+    /// `s + (w0 - s)*exp(-a*h)` fails this by ~1e-4 because of cancellation.
+    #[test]
+    fn tiny_step_matches_first_order_taylor() {
+        let h = 1e-14;
+        for &v in &[1.0, -1.0] {
+            for &w0 in &[-0.5, 0.0, 0.5] {
+                let st = step_exact(&P, v, 0.3, w0, h);
+                let dw_taylor = w_rate(&P, v, w0) * h;
+                let tol = 1e-11 * dw_taylor.abs() + 2.0 * f64::EPSILON * w0.abs();
+                assert!(
+                    (st.w - (w0 + dw_taylor)).abs() <= tol,
+                    "v={v} w0={w0}: {}",
+                    st.w
+                );
+                let e_taylor = force(&P, v, 0.3, w0) * v * h;
+                assert!((st.energy - e_taylor).abs() <= 1e-11 * e_taylor.abs());
+            }
+        }
+        // Pure hysteresis from w0 = 0: E = c |v| a h^2 / 2 to leading order (the first-order
+        // term vanishes); the exact relative correction is -a*h/3 ~ 1.3e-14.
+        let p = DahlParameters { k_d: 0.0, ..P };
+        let v = 0.4;
+        let st = step_exact(&p, v, 0.0, 0.0, h);
+        let e2 = p.k_wa * v * p.rho * v * h * h / 2.0;
+        assert!(
+            (st.energy - e2).abs() <= 1e-11 * e2,
+            "{} vs {e2}",
+            st.energy
+        );
+    }
+
+    /// rho = 0 or v = 0: w is frozen and E = F(w0)*v*h (1e-15 relative).
+    #[test]
+    fn zero_rate_keeps_w_constant() {
+        let p = DahlParameters { rho: 0.0, ..P };
+        for &(v, w0, h) in &[(0.5, 0.3, 2.0), (-3.0, -1.0, 1e3), (1e-3, 0.0, 1e-12)] {
+            let st = step_exact(&p, v, 1.0, w0, h);
+            assert_eq!(st.w, w0);
+            let e = force(&p, v, 1.0, w0) * v * h;
+            assert!((st.energy - e).abs() <= 1e-15 * e.abs().max(f64::MIN_POSITIVE));
+        }
+        for &v in &[0.0, -0.0] {
+            let st = step_exact(&P, v, 1.0, 0.4, 10.0);
+            assert_eq!(st.w, 0.4);
+            assert_eq!(st.energy, 0.0);
+        }
+    }
+
+    #[test]
+    fn zero_step_is_identity_and_nan_propagates() {
+        let st = step_exact(&P, 0.7, 1.0, -0.3, 0.0);
+        assert_eq!((st.w, st.energy), (-0.3, 0.0));
+        assert!(step_exact(&P, f64::NAN, 1.0, 0.2, 1e-3).w.is_nan());
+        assert!(step_exact(&P, 0.1, 1.0, f64::NAN, 1e-3).w.is_nan());
+    }
+}

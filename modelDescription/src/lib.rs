@@ -2,7 +2,7 @@
 //!
 //! Each FMU crate declares a `static` table of [`Variable`]s plus one [`ModelInfo`].
 //! That table is the single source of truth:
-//! * the value reference of a variable is its index in the table ([`Variable::value_reference`]
+//! * the value reference of a variable is its index in the table ([`value_reference`]
 //!   is never typed by hand, so two variables can never share one);
 //! * the FMI runtime (`fmi2-export`) uses the table's accessors for every get/set and its
 //!   ranges for input validation;
@@ -11,3 +11,17 @@
 
 pub mod variables;
 pub use variables::*;
+
+pub mod docs;
+pub mod error;
+pub mod guid;
+pub mod package;
+pub mod units;
+pub mod validate;
+pub mod xml;
+
+pub use error::DescriptionError;
+pub use guid::{GuidCache, guid, model_description_xml};
+pub use package::{package_main, write_fmu};
+pub use validate::check_table;
+pub use xml::render_xml;

@@ -1,1 +1,316 @@
 //! Shared helpers for the integration tests.
+//!
+//! * [`fmu`]: the packaged `dist/<name>.fmu` (built on demand when missing);
+//! * [`extract`]: unzip an FMU into a temporary directory;
+//! * [`logcap`]: a `log::Log` that records every message, so tests assert on the FMU's log text
+//!   (the `fmi` crate and `fmi_sys`'s C logger forward the FMU's `fmi2CallbackLogger` calls to
+//!   the `log` crate with the instance name as target);
+//! * [`raw`]: a minimal importer on `libloading` with `fmi2_export::types`, for what the `fmi`
+//!   crate cannot do (NULL arguments, calls in the wrong state, FMU-state byte games);
+//! * [`importer`]: cached `fmi` crate imports;
+//! * [`vr`]: the value references of both FMUs (= row index of the variable tables);
+//! * [`assert_fmi2_signatures!`]: the compile-time signature check shared by the
+//!   `signatures_*` test targets.
+#![allow(clippy::missing_safety_doc)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+
+pub use fmi;
+pub use fmi2_export;
+/// The bindgen bindings of the official FMI 2.0 headers.
+pub use fmi_sys::fmi2 as sys;
+pub use log;
+
+pub mod importer;
+pub mod logcap;
+pub mod raw;
+pub mod vr;
+
+/// The two FMUs of the workspace: (model identifier, cargo package).
+pub const FMUS: &[(&str, &str)] = &[("mr_damper", "fmu-damper"), ("quarter_car", "fmu-quartercar")];
+
+/// The repository root (parent of `tests/`).
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ has a parent").to_path_buf()
+}
+
+fn package_of(name: &str) -> &'static str {
+    FMUS.iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, p)| *p)
+        .unwrap_or_else(|| panic!("unknown FMU `{name}` (known: mr_damper, quarter_car)"))
+}
+
+/// `<repo>/dist/<name>.fmu`. When it is missing it is built: `cargo build --release -p <crate>`
+/// with `CARGO_TARGET_DIR=<repo>/target/nested` (a nested cargo on the outer target dir would
+/// wait forever on the lock held by the `cargo test` that runs us), then the packaging binary
+/// `package-<name> --out <tmp>`; the result is moved into `dist/` atomically.
+///
+/// The tests are meant to run after `./scripts/build`; a stale `dist/` is not detected here
+/// (the `signatures_*` tests compare the GUID of the packaged XML with the sources).
+pub fn fmu(name: &str) -> PathBuf {
+    static LOCK: Mutex<()> = Mutex::new(());
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let root = repo_root();
+    let path = root.join("dist").join(format!("{name}.fmu"));
+    if path.is_file() {
+        return path;
+    }
+    let package = package_of(name);
+    let hint = format!(
+        "{} is missing and could not be built by the test helper; run ./scripts/build (which packages dist/mr_damper.fmu and dist/quarter_car.fmu) and re-run the tests",
+        path.display()
+    );
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let nested = root.join("target").join("nested");
+    eprintln!("[integration-tests] {} missing: building it (CARGO_TARGET_DIR={})", path.display(), nested.display());
+    let status = Command::new(&cargo)
+        .args(["build", "--release", "-p", package])
+        .current_dir(&root)
+        .env("CARGO_TARGET_DIR", &nested)
+        .status()
+        .unwrap_or_else(|e| panic!("{hint}\n(cannot run {cargo:?}: {e})"));
+    assert!(status.success(), "{hint}\n(`cargo build --release -p {package}` failed: {status})");
+    let packager = nested.join("release").join(format!("package-{name}"));
+    assert!(packager.is_file(), "{hint}\n(packaging binary {} not found after the build)", packager.display());
+    let dist = root.join("dist");
+    std::fs::create_dir_all(&dist).unwrap_or_else(|e| panic!("{hint}\n(cannot create {}: {e})", dist.display()));
+    let tmp = tempfile::Builder::new()
+        .prefix(".package-")
+        .tempdir_in(&dist)
+        .unwrap_or_else(|e| panic!("{hint}\n(cannot create a temp dir in {}: {e})", dist.display()));
+    let status = Command::new(&packager)
+        .arg("--out")
+        .arg(tmp.path())
+        .current_dir(&root)
+        .status()
+        .unwrap_or_else(|e| panic!("{hint}\n(cannot run {}: {e})", packager.display()));
+    assert!(status.success(), "{hint}\n({} --out {} failed: {status})", packager.display(), tmp.path().display());
+    let built = tmp.path().join(format!("{name}.fmu"));
+    assert!(built.is_file(), "{hint}\n({} exited 0 but wrote no {})", packager.display(), built.display());
+    std::fs::rename(&built, &path).unwrap_or_else(|e| panic!("{hint}\n(cannot move {} to {}: {e})", built.display(), path.display()));
+    path
+}
+
+/// An FMU unzipped into a temporary directory (deleted on drop).
+pub struct Extracted {
+    pub dir: tempfile::TempDir,
+    /// Every entry name of the archive, as stored.
+    pub entries: Vec<String>,
+    pub model_description: String,
+}
+
+impl Extracted {
+    /// `binaries/linux64/<model_identifier>.so` inside the extraction.
+    pub fn shared_library(&self, model_identifier: &str) -> PathBuf {
+        self.dir.path().join("binaries").join("linux64").join(format!("{model_identifier}.so"))
+    }
+}
+
+/// Unzip `fmu` (with the `zip` crate) into a fresh temporary directory.
+pub fn extract(fmu: &Path) -> Extracted {
+    let file = std::fs::File::open(fmu).unwrap_or_else(|e| panic!("cannot open {}: {e}", fmu.display()));
+    let mut archive = zip::ZipArchive::new(file).unwrap_or_else(|e| panic!("{} is not a zip archive: {e}", fmu.display()));
+    let entries: Vec<String> = archive
+        .file_names()
+        .map(|n| n.unwrap_or_else(|e| panic!("bad entry name in {}: {e}", fmu.display())).into_owned())
+        .collect();
+    let dir = tempfile::Builder::new().prefix("fmu-it-").tempdir().expect("temp dir");
+    archive.extract(dir.path()).unwrap_or_else(|e| panic!("cannot extract {}: {e}", fmu.display()));
+    let md = dir.path().join("modelDescription.xml");
+    let model_description =
+        std::fs::read_to_string(&md).unwrap_or_else(|e| panic!("{} has no readable modelDescription.xml: {e}", fmu.display()));
+    Extracted { dir, entries, model_description }
+}
+
+/// The value of attribute `attr` of the first `<element ...>` in `xml` (no entity decoding;
+/// enough for GUIDs and identifiers).
+pub fn xml_attr(xml: &str, element: &str, attr: &str) -> Option<String> {
+    let start = xml.find(&format!("<{element}"))?;
+    let rest = &xml[start..];
+    let end = rest.find('>')?;
+    let tag = &rest[..end];
+    let key = format!(" {attr}=\"");
+    let i = tag.find(&key).or_else(|| tag.find(&format!("\n{attr}=\"")).or_else(|| tag.find(&format!("\t{attr}=\""))))?;
+    let i = i + key.len();
+    let j = tag[i..].find('"')?;
+    Some(tag[i..i + j].to_string())
+}
+
+/// A process-wide unique instance name, so that log messages (whose target is the instance
+/// name) of tests running in parallel never mix.
+pub fn unique_name(label: &str) -> String {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+    format!("{label}#{}", N.fetch_add(1, Ordering::Relaxed))
+}
+
+/// `|a - b| <= rel * max(|a|, |b|)`, with a message naming `what`.
+#[track_caller]
+pub fn assert_rel(a: f64, b: f64, rel: f64, what: &str) {
+    let scale = a.abs().max(b.abs());
+    assert!(
+        (a - b).abs() <= rel * scale,
+        "{what}: {a:e} vs {b:e}, relative difference {:e} > {rel:e}",
+        if scale > 0.0 { (a - b).abs() / scale } else { 0.0 }
+    );
+}
+
+/// Bit-identical comparison of two trajectories (NaN-aware: compares the bits).
+#[track_caller]
+pub fn assert_bits_eq(a: &[f64], b: &[f64], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths differ");
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(x.to_bits() == y.to_bits(), "{what}: element {i} differs: {x:e} vs {y:e} (not bit-identical)");
+    }
+}
+
+/// Compile-time check of every exported function of an FMU crate (`$fmu`, e.g. `mr_damper`)
+/// against the official FMI 2.0 headers (the `fmi-sys` bindgen bindings).
+///
+/// Every function but `fmi2Instantiate` must coerce to the bindgen `fmi2xxxTYPE` as is (same
+/// parameter and return types, `extern "C"`). `fmi2Instantiate` takes a pointer to
+/// `fmi2CallbackFunctions`, a nominal struct in each crate: the two structs are checked to have
+/// the same size, alignment, field offsets and field types, and the function is checked
+/// through a transmute of its pointer type, with a static assertion that the pointer sizes agree.
+///
+/// Expands to `pub fn exported_functions() -> Vec<(&'static str, usize)>` (name, address as seen
+/// through the header types), so a test can call something that went through all the checks.
+#[macro_export]
+macro_rules! assert_fmi2_signatures {
+    ($fmu:ident) => {
+        #[allow(non_snake_case, unused_imports, clippy::type_complexity)]
+        pub mod fmi2_signature_check {
+            use $crate::fmi2_export::types as ours;
+            use $crate::sys;
+            use $fmu::fmi2_functions as f;
+
+            // --- fmi2CallbackFunctions: same layout and field types --------------------------
+            const _: () = {
+                use ::std::mem::{align_of, offset_of, size_of};
+                assert!(size_of::<ours::fmi2CallbackFunctions>() == size_of::<sys::fmi2CallbackFunctions>());
+                assert!(align_of::<ours::fmi2CallbackFunctions>() == align_of::<sys::fmi2CallbackFunctions>());
+                assert!(offset_of!(ours::fmi2CallbackFunctions, logger) == offset_of!(sys::fmi2CallbackFunctions, logger));
+                assert!(offset_of!(ours::fmi2CallbackFunctions, allocateMemory) == offset_of!(sys::fmi2CallbackFunctions, allocateMemory));
+                assert!(offset_of!(ours::fmi2CallbackFunctions, freeMemory) == offset_of!(sys::fmi2CallbackFunctions, freeMemory));
+                assert!(offset_of!(ours::fmi2CallbackFunctions, stepFinished) == offset_of!(sys::fmi2CallbackFunctions, stepFinished));
+                assert!(
+                    offset_of!(ours::fmi2CallbackFunctions, componentEnvironment)
+                        == offset_of!(sys::fmi2CallbackFunctions, componentEnvironment)
+                );
+            };
+            /// Field types are identical (and both structs have exactly these five fields: a
+            /// struct literal must name every field).
+            pub fn callbacks_ours_to_sys(o: ours::fmi2CallbackFunctions) -> sys::fmi2CallbackFunctions {
+                sys::fmi2CallbackFunctions {
+                    logger: o.logger,
+                    allocateMemory: o.allocateMemory,
+                    freeMemory: o.freeMemory,
+                    stepFinished: o.stepFinished,
+                    componentEnvironment: o.componentEnvironment,
+                }
+            }
+            pub fn callbacks_sys_to_ours(s: sys::fmi2CallbackFunctions) -> ours::fmi2CallbackFunctions {
+                ours::fmi2CallbackFunctions {
+                    logger: s.logger,
+                    allocateMemory: s.allocateMemory,
+                    freeMemory: s.freeMemory,
+                    stepFinished: s.stepFinished,
+                    componentEnvironment: s.componentEnvironment,
+                }
+            }
+
+            // --- fmi2Instantiate: through a transmute of the pointer type ----------------------
+            type InstantiateOurs = $crate::__fmi2_instantiate_fn!(ours::fmi2CallbackFunctions);
+            type InstantiateSys = $crate::__fmi2_instantiate_fn!(sys::fmi2CallbackFunctions);
+            const _: () = assert!(::std::mem::size_of::<InstantiateOurs>() == ::std::mem::size_of::<InstantiateSys>());
+            const _: () = assert!(::std::mem::size_of::<Option<InstantiateOurs>>() == ::std::mem::size_of::<sys::fmi2InstantiateTYPE>());
+            /// The exported fmi2Instantiate as the header's type.
+            pub fn instantiate() -> sys::fmi2InstantiateTYPE {
+                // Our function, with every parameter but the callback struct already of the
+                // header's alias types (a coercion, so the types must be identical):
+                let ours: InstantiateOurs = f::fmi2Instantiate;
+                // SAFETY: the only difference is the pointee of `functions`, whose layout is
+                // asserted identical above.
+                let theirs: InstantiateSys = unsafe { ::std::mem::transmute::<InstantiateOurs, InstantiateSys>(ours) };
+                // The template itself matches the header's typedef exactly:
+                Some(theirs)
+            }
+
+            /// Every other function coerces to the header's type as is.
+            pub fn exported_functions() -> Vec<(&'static str, usize)> {
+                let mut v: Vec<(&'static str, usize)> = Vec::new();
+                $crate::__fmi2_check_fns!(v, f;
+                    fmi2GetTypesPlatform: fmi2GetTypesPlatformTYPE,
+                    fmi2GetVersion: fmi2GetVersionTYPE,
+                    fmi2SetDebugLogging: fmi2SetDebugLoggingTYPE,
+                    fmi2FreeInstance: fmi2FreeInstanceTYPE,
+                    fmi2SetupExperiment: fmi2SetupExperimentTYPE,
+                    fmi2EnterInitializationMode: fmi2EnterInitializationModeTYPE,
+                    fmi2ExitInitializationMode: fmi2ExitInitializationModeTYPE,
+                    fmi2Terminate: fmi2TerminateTYPE,
+                    fmi2Reset: fmi2ResetTYPE,
+                    fmi2GetReal: fmi2GetRealTYPE,
+                    fmi2GetInteger: fmi2GetIntegerTYPE,
+                    fmi2GetBoolean: fmi2GetBooleanTYPE,
+                    fmi2GetString: fmi2GetStringTYPE,
+                    fmi2SetReal: fmi2SetRealTYPE,
+                    fmi2SetInteger: fmi2SetIntegerTYPE,
+                    fmi2SetBoolean: fmi2SetBooleanTYPE,
+                    fmi2SetString: fmi2SetStringTYPE,
+                    fmi2GetFMUstate: fmi2GetFMUstateTYPE,
+                    fmi2SetFMUstate: fmi2SetFMUstateTYPE,
+                    fmi2FreeFMUstate: fmi2FreeFMUstateTYPE,
+                    fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE,
+                    fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE,
+                    fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE,
+                    fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE,
+                    fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE,
+                    fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE,
+                    fmi2DoStep: fmi2DoStepTYPE,
+                    fmi2CancelStep: fmi2CancelStepTYPE,
+                    fmi2GetStatus: fmi2GetStatusTYPE,
+                    fmi2GetRealStatus: fmi2GetRealStatusTYPE,
+                    fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE,
+                    fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE,
+                    fmi2GetStringStatus: fmi2GetStringStatusTYPE,
+                );
+                v.push(("fmi2Instantiate", instantiate().map(|p| p as usize).unwrap_or(0)));
+                v
+            }
+        }
+    };
+}
+
+/// The `fmi2InstantiateTYPE` template with the callback struct `$cb` (helper of
+/// [`assert_fmi2_signatures!`]).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi2_instantiate_fn {
+    ($cb:ty) => {
+        unsafe extern "C" fn(
+            $crate::sys::fmi2String,
+            $crate::sys::fmi2Type,
+            $crate::sys::fmi2String,
+            $crate::sys::fmi2String,
+            *const $cb,
+            $crate::sys::fmi2Boolean,
+            $crate::sys::fmi2Boolean,
+        ) -> $crate::sys::fmi2Component
+    };
+}
+
+/// `let p: sys::<TYPE> = Some(<module>::<function>);` for each pair (helper of
+/// [`assert_fmi2_signatures!`]).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi2_check_fns {
+    ($v:ident, $m:ident; $($name:ident : $ty:ident),* $(,)?) => {
+        $(
+            let p: $crate::sys::$ty = Some($m::$name);
+            $v.push((stringify!($name), p.map(|p| p as usize).unwrap_or(0)));
+        )*
+    };
+}

@@ -1,0 +1,63 @@
+# Shared helpers for scripts/*. Source it; do not execute it.
+# shellcheck shell=bash
+# shellcheck disable=SC2034 # variables used by the scripts that source this file
+
+# Repository root = parent of the directory holding this file.
+REPO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export REPO_ROOT
+
+VENV_DIR="$REPO_ROOT/.venv"
+VENV_PY="$VENV_DIR/bin/python"
+# Stamp written by scripts/setup after a successful install; see venv_stamp.
+VENV_STAMP="$VENV_DIR/.setup-stamp"
+
+# The Python used to create .venv (override with PYTHON=/path/to/python3.x).
+PYTHON="${PYTHON:-python3}"
+
+# Cargo's output directory, honouring CARGO_TARGET_DIR (relative to the repo root, where the
+# scripts run cargo).
+target_dir() {
+    local t="${CARGO_TARGET_DIR:-target}"
+    case "$t" in
+        /*) printf '%s\n' "$t" ;;
+        *) printf '%s\n' "$REPO_ROOT/$t" ;;
+    esac
+}
+
+log() { printf '[%s] %s\n' "$(basename "$0")" "$*"; }
+warn() { printf '[%s] WARNING: %s\n' "$(basename "$0")" "$*" >&2; }
+die() {
+    printf '[%s] ERROR: %s\n' "$(basename "$0")" "$*" >&2
+    exit 1
+}
+
+# Seconds since the epoch, with millisecond resolution where `date` supports it.
+now() { date +%s.%N 2>/dev/null | cut -c1-14 || date +%s; }
+
+# elapsed START -> "12.3"
+elapsed() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
+
+# Run a command as root (directly, or through sudo when not root).
+as_root() {
+    if [ "$(id -u)" -eq 0 ]; then
+        "$@"
+    elif command -v sudo >/dev/null 2>&1; then
+        sudo "$@"
+    else
+        die "need root to run: $* (not root and no sudo)"
+    fi
+}
+
+# True when the Debian package NAME is installed.
+deb_installed() {
+    dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'
+}
+
+# What the venv depends on: the interpreter used to create it and requirements.txt.
+# A change of either triggers a reinstall.
+venv_stamp() {
+    local py_id
+    py_id="$("$PYTHON" -c 'import sys; print(sys.version.split()[0], sys.base_prefix)' 2>/dev/null || echo unknown)"
+    printf 'python %s\nrequirements %s\n' "$py_id" \
+        "$(sha256sum "$REPO_ROOT/requirements.txt" | cut -d' ' -f1)"
+}

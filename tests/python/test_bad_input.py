@@ -1,0 +1,88 @@
+"""Bad input is rejected with an error status and an explanatory log message.
+
+Each case must make an FMI call fail with ``fmi2Error`` (fmpy raises ``FMICallException``)
+and the FMU's log (captured through the fmi2CallbackLogger, ``cosim.LogRecorder``) must name
+the function, the variable and the offending value.  Cases: ``m_b = -1`` (car), ``rho = -1``
+(damper) -- set before initialisation, the error may come from ``fmi2SetReal`` or at the
+latest from ``fmi2EnterInitializationMode``/``fmi2ExitInitializationMode``; a NaN input
+(``v_rel``, ``F_d``) in step mode; an unknown value reference in ``fmi2SetReal`` and
+``fmi2GetReal``.
+"""
+
+import math
+import re
+
+import pytest
+from fmpy.fmi1 import FMICallException
+
+import cosim
+
+FMI2_ERROR = 3
+
+
+def _fails(call):
+    with pytest.raises(FMICallException) as info:
+        call()
+    return info.value
+
+
+def _check_log(log: cosim.LogRecorder, function: str, *needles: str):
+    text = log.text()
+    assert text, f"{function} failed but the FMU logged nothing"
+    bare = function.removeprefix("fmi2")
+    assert function in text or bare in text, f"log does not name {function}:\n{text}"
+    for needle in needles:
+        assert re.search(needle, text, re.IGNORECASE), f"log lacks {needle!r}:\n{text}"
+    errors = [r for r in log.records if r[1] >= FMI2_ERROR]
+    assert errors, f"no message logged with status error:\n{text}"
+
+
+@pytest.mark.parametrize("which,name", [("car", "m_b"), ("damper", "rho")])
+def test_negative_parameter_rejected(which, name, damper_fmu, car_fmu):
+    path = car_fmu if which == "car" else damper_fmu
+    log = cosim.LogRecorder()
+    with cosim.FmuSlave(path, logger=log, initialize=False) as s:
+        s.fmu.setupExperiment(startTime=0.0)
+
+        def attempt():
+            s.set_values({name: -1.0})
+            s.fmu.enterInitializationMode()
+            s.fmu.exitInitializationMode()
+
+        exc = _fails(attempt)
+        assert exc.status == FMI2_ERROR, exc
+        _check_log(log, exc.function, rf"\b{name}\b", r"-1(\.0+)?\b")
+
+
+@pytest.mark.parametrize("which,name", [("damper", "v_rel"), ("car", "F_d")])
+def test_nan_input_rejected(which, name, damper_fmu, car_fmu):
+    path = car_fmu if which == "car" else damper_fmu
+    log = cosim.LogRecorder()
+    with cosim.FmuSlave(path, logger=log) as s:
+        s.do_step(0.0, 1e-3)
+
+        def attempt():
+            s.set_values({name: math.nan})
+            s.do_step(1e-3, 1e-3)
+
+        exc = _fails(attempt)
+        assert exc.status == FMI2_ERROR, exc
+        _check_log(log, exc.function, rf"\b{name}\b", r"\bnan\b")
+
+
+@pytest.mark.parametrize("which", ["damper", "car"])
+@pytest.mark.parametrize("op", ["set", "get"])
+def test_unknown_value_reference_rejected(which, op, damper_fmu, car_fmu):
+    path = car_fmu if which == "car" else damper_fmu
+    log = cosim.LogRecorder()
+    bad_vr = 424242
+    with cosim.FmuSlave(path, logger=log) as s:
+        if op == "set":
+            exc = _fails(lambda: s.fmu.setReal([bad_vr], [123.5]))
+            assert exc.function == "fmi2SetReal"
+            _check_log(log, "fmi2SetReal", str(bad_vr), r"123\.5")
+        else:
+            exc = _fails(lambda: s.fmu.getReal([bad_vr]))
+            assert exc.function == "fmi2GetReal"
+            _check_log(log, "fmi2GetReal", str(bad_vr))
+        assert exc.status == FMI2_ERROR, exc

@@ -1,0 +1,92 @@
+"""fmpy's validator and the interface contract (docs/contract.md) on the packaged FMUs.
+
+Tolerance: none -- ``fmpy.validation.validate_fmu`` must report zero problems, and every
+variable of the contract must exist with the stated causality, type and unit.
+"""
+
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+# name: (causality, type, unit)  -- docs/contract.md
+DAMPER_CONTRACT = {
+    "v_rel": ("input", "Real", "m/s"),
+    "u": ("input", "Real", "V"),
+    "F": ("output", "Real", "N"),
+    "w": ("output", "Real", "1"),
+    "P_coil": ("output", "Real", "W"),
+    "E_dissipated": ("output", "Real", "J"),
+    "k_d": ("parameter", "Real", "N.s/m"),
+    "k_wa": ("parameter", "Real", "N"),
+    "k_wb": ("parameter", "Real", "N/V"),
+    "rho": ("parameter", "Real", "1/m"),
+    "R_coil": ("parameter", "Real", "Ohm"),
+    "w_start": ("parameter", "Real", "1"),
+}
+CAR_CONTRACT = {
+    "F_d": ("input", "Real", "N"),
+    "z_r": ("input", "Real", "m"),
+    "z_b": ("output", "Real", "m"),
+    "z_w": ("output", "Real", "m"),
+    "v_b": ("output", "Real", "m/s"),
+    "v_w": ("output", "Real", "m/s"),
+    "x_rel": ("output", "Real", "m"),
+    "v_rel": ("output", "Real", "m/s"),
+    "a_b": ("output", "Real", "m/s2"),
+    "z_r_used": ("output", "Real", "m"),
+    "F_tyre": ("output", "Real", "N"),
+    "m_b": ("parameter", "Real", "kg"),
+    "m_w": ("parameter", "Real", "kg"),
+    "k": ("parameter", "Real", "N/m"),
+    "k_t": ("parameter", "Real", "N/m"),
+    "c_s": ("parameter", "Real", "N.s/m"),
+    "road": ("parameter", "Integer", None),
+    "bump_height": ("parameter", "Real", "m"),
+    "bump_start": ("parameter", "Real", "s"),
+    "bump_width": ("parameter", "Real", "s"),
+    "road_frequency": ("parameter", "Real", "Hz"),
+}
+
+
+@pytest.mark.parametrize("which", ["damper", "car"])
+def test_fmpy_validate_reports_no_problems(which, damper_fmu, car_fmu):
+    path = damper_fmu if which == "damper" else car_fmu
+    problems = validate_fmu(str(path))
+    assert problems == [], f"fmpy validate {path.name}:\n" + "\n".join(problems)
+
+
+@pytest.mark.parametrize("which", ["damper", "car"])
+def test_contract_variables(which, damper_fmu, car_fmu):
+    path, contract = (damper_fmu, DAMPER_CONTRACT) if which == "damper" else \
+        (car_fmu, CAR_CONTRACT)
+    md = read_model_description(str(path))
+    assert md.fmiVersion == "2.0"
+    assert md.coSimulation is not None
+    variables = {v.name: v for v in md.modelVariables}
+    wrong = []
+    for name, (causality, typ, unit) in contract.items():
+        v = variables.get(name)
+        if v is None:
+            wrong.append(f"{name}: missing")
+            continue
+        if v.causality != causality:
+            wrong.append(f"{name}: causality {v.causality}, contract {causality}")
+        if v.type != typ:
+            wrong.append(f"{name}: type {v.type}, contract {typ}")
+        if unit is not None:
+            declared = v.unit if v.unit is not None else \
+                (v.declaredType.unit if v.declaredType is not None else None)
+            if declared != unit:
+                wrong.append(f"{name}: unit {declared}, contract {unit}")
+    assert not wrong, f"{path.name} deviates from docs/contract.md:\n" + "\n".join(wrong)
+
+
+def test_feed_through_declared(damper_fmu, car_fmu):
+    """F depends directly on v_rel (and u); the car's v_rel has no direct feed-through."""
+    md = read_model_description(str(damper_fmu))
+    deps = {u.variable.name: [d.name for d in (u.dependencies or [])] for u in md.outputs}
+    assert "v_rel" in deps["F"] and "u" in deps["F"], deps
+    md = read_model_description(str(car_fmu))
+    deps = {u.variable.name: [d.name for d in (u.dependencies or [])] for u in md.outputs}
+    assert deps["v_rel"] == [], deps
+    assert "F_d" in deps["a_b"], deps

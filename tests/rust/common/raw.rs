@@ -1,0 +1,413 @@
+//! A minimal FMI 2.0 importer on `libloading`, typed with `fmi2_export::types`, for the calls an
+//! importer library will not make: NULL arguments, calls in the wrong state, FMU-state byte
+//! manipulation, Model Exchange / wrong-GUID instantiation.
+//!
+//! The logger handed to the FMU is `fmi_sys`'s C `callback_logger_handler` (a real C variadic
+//! function that formats with `vsnprintf`), which forwards to the `log` crate, so messages land
+//! in [`crate::logcap`] with the instance name as target.
+
+#![allow(non_snake_case)]
+
+use crate::fmi2_export::types::*;
+use crate::logcap::{self, Captured};
+use std::cell::Cell;
+use std::collections::HashMap;
+use std::ffi::{CStr, CString};
+use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
+
+type GetStr = unsafe extern "C" fn() -> fmi2String;
+type SetDebugLogging = unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
+type Instantiate = unsafe extern "C" fn(fmi2String, fmi2Type, fmi2String, fmi2String, *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component;
+type FreeInstance = unsafe extern "C" fn(fmi2Component);
+type SetupExperiment = unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status;
+type Simple = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+type GetReal = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status;
+type GetInteger = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status;
+type GetBoolean = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> fmi2Status;
+type GetString = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2String) -> fmi2Status;
+type SetReal = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
+type SetInteger = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
+type SetBoolean = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status;
+type SetString = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2Status;
+type GetFMUstate = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+type SetFMUstate = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
+type FreeFMUstate = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+type SerializedSize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
+type Serialize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
+type DeSerialize = unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
+type DirectionalDerivative = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2ValueReference, usize, *const fmi2Real, *mut fmi2Real) -> fmi2Status;
+type SetInputDerivatives = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *const fmi2Real) -> fmi2Status;
+type GetOutputDerivatives = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *mut fmi2Real) -> fmi2Status;
+type DoStep = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
+type GetStatus = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status;
+type GetRealStatus = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status;
+type GetIntegerStatus = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2Status;
+type GetBooleanStatus = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status;
+type GetStringStatus = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status;
+
+/// Every FMI 2.0 Co-Simulation function of one loaded shared library.
+pub struct Api {
+    pub fmi2GetTypesPlatform: GetStr,
+    pub fmi2GetVersion: GetStr,
+    pub fmi2SetDebugLogging: SetDebugLogging,
+    pub fmi2Instantiate: Instantiate,
+    pub fmi2FreeInstance: FreeInstance,
+    pub fmi2SetupExperiment: SetupExperiment,
+    pub fmi2EnterInitializationMode: Simple,
+    pub fmi2ExitInitializationMode: Simple,
+    pub fmi2Terminate: Simple,
+    pub fmi2Reset: Simple,
+    pub fmi2GetReal: GetReal,
+    pub fmi2GetInteger: GetInteger,
+    pub fmi2GetBoolean: GetBoolean,
+    pub fmi2GetString: GetString,
+    pub fmi2SetReal: SetReal,
+    pub fmi2SetInteger: SetInteger,
+    pub fmi2SetBoolean: SetBoolean,
+    pub fmi2SetString: SetString,
+    pub fmi2GetFMUstate: GetFMUstate,
+    pub fmi2SetFMUstate: SetFMUstate,
+    pub fmi2FreeFMUstate: FreeFMUstate,
+    pub fmi2SerializedFMUstateSize: SerializedSize,
+    pub fmi2SerializeFMUstate: Serialize,
+    pub fmi2DeSerializeFMUstate: DeSerialize,
+    pub fmi2GetDirectionalDerivative: DirectionalDerivative,
+    pub fmi2SetRealInputDerivatives: SetInputDerivatives,
+    pub fmi2GetRealOutputDerivatives: GetOutputDerivatives,
+    pub fmi2DoStep: DoStep,
+    pub fmi2CancelStep: Simple,
+    pub fmi2GetStatus: GetStatus,
+    pub fmi2GetRealStatus: GetRealStatus,
+    pub fmi2GetIntegerStatus: GetIntegerStatus,
+    pub fmi2GetBooleanStatus: GetBooleanStatus,
+    pub fmi2GetStringStatus: GetStringStatus,
+}
+
+/// A loaded FMU: extracted archive, its model description and the library (never unloaded).
+pub struct Fmu {
+    pub name: String,
+    pub model_identifier: String,
+    pub guid: String,
+    pub resource_uri: CString,
+    pub model_description: String,
+    pub so_path: PathBuf,
+    pub api: Api,
+    _extracted: crate::Extracted,
+    _lib: libloading::Library,
+}
+
+// SAFETY: the library handle and plain function pointers are usable from any thread (the FMU
+// instances are not shared between threads by these tests).
+unsafe impl Sync for Fmu {}
+unsafe impl Send for Fmu {}
+
+macro_rules! load_api {
+    ($lib:expr; $($f:ident),* $(,)?) => {
+        Api { $(
+            $f: *unsafe { $lib.get(stringify!($f)) }
+                .unwrap_or_else(|e| panic!("the shared library does not export {}: {e}", stringify!($f))),
+        )* }
+    };
+}
+
+fn open(name: &str) -> Fmu {
+    let extracted = crate::extract(&crate::fmu(name));
+    let md = extracted.model_description.clone();
+    let model_identifier = crate::xml_attr(&md, "CoSimulation", "modelIdentifier")
+        .unwrap_or_else(|| panic!("{name}: modelDescription.xml has no <CoSimulation modelIdentifier=...>"));
+    let guid = crate::xml_attr(&md, "fmiModelDescription", "guid").unwrap_or_else(|| panic!("{name}: modelDescription.xml has no guid"));
+    let so_path = extracted.shared_library(&model_identifier);
+    let resource_uri = CString::new(format!("file://{}/resources", extracted.dir.path().display())).unwrap();
+    // SAFETY: loading the FMU's shared library runs no user code besides its initializers.
+    let lib = unsafe { libloading::Library::new(&so_path) }.unwrap_or_else(|e| panic!("cannot load {}: {e}", so_path.display()));
+    let api = load_api!(lib;
+        fmi2GetTypesPlatform, fmi2GetVersion, fmi2SetDebugLogging, fmi2Instantiate, fmi2FreeInstance,
+        fmi2SetupExperiment, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2Terminate, fmi2Reset,
+        fmi2GetReal, fmi2GetInteger, fmi2GetBoolean, fmi2GetString, fmi2SetReal, fmi2SetInteger, fmi2SetBoolean,
+        fmi2SetString, fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate, fmi2SerializedFMUstateSize,
+        fmi2SerializeFMUstate, fmi2DeSerializeFMUstate, fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives,
+        fmi2GetRealOutputDerivatives, fmi2DoStep, fmi2CancelStep, fmi2GetStatus, fmi2GetRealStatus,
+        fmi2GetIntegerStatus, fmi2GetBooleanStatus, fmi2GetStringStatus,
+    );
+    Fmu { name: name.into(), model_identifier, guid, resource_uri, model_description: md, so_path, api, _extracted: extracted, _lib: lib }
+}
+
+/// The FMU `name` (`mr_damper` / `quarter_car`), extracted and loaded once per process.
+pub fn load(name: &str) -> &'static Fmu {
+    static CACHE: OnceLock<Mutex<HashMap<String, &'static Fmu>>> = OnceLock::new();
+    logcap::install();
+    let map = CACHE.get_or_init(Default::default);
+    let mut m = map.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(f) = m.get(name) {
+        return f;
+    }
+    let f: &'static Fmu = Box::leak(Box::new(open(name)));
+    m.insert(name.to_string(), f);
+    f
+}
+
+/// The callbacks given to every raw instance: `fmi_sys`'s C logger, calloc/free.
+pub fn callbacks() -> Box<fmi2CallbackFunctions> {
+    unsafe extern "C" fn alloc(n: usize, size: usize) -> *mut std::os::raw::c_void {
+        unsafe { libc_calloc(n, size) }
+    }
+    unsafe extern "C" fn free(p: *mut std::os::raw::c_void) {
+        unsafe { libc_free(p) }
+    }
+    Box::new(fmi2CallbackFunctions {
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: Some(alloc),
+        freeMemory: Some(free),
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    })
+}
+
+unsafe extern "C" {
+    #[link_name = "calloc"]
+    fn libc_calloc(n: usize, size: usize) -> *mut std::os::raw::c_void;
+    #[link_name = "free"]
+    fn libc_free(p: *mut std::os::raw::c_void);
+}
+
+/// Messages logged for an instance name, with a read mark.
+pub struct LogView {
+    pub name: String,
+    mark: Cell<usize>,
+}
+
+impl LogView {
+    pub fn new(name: &str) -> Self {
+        LogView { name: name.into(), mark: Cell::new(0) }
+    }
+    /// Every message so far.
+    pub fn all(&self) -> Vec<Captured> {
+        logcap::messages_for(&self.name)
+    }
+    /// Messages since the previous call to `new_messages`/`expect_*` (advances the mark).
+    pub fn new_messages(&self) -> Vec<Captured> {
+        let all = self.all();
+        let from = self.mark.get().min(all.len());
+        self.mark.set(all.len());
+        all[from..].to_vec()
+    }
+    /// Assert `status == fmi2Error` and that a message logged by this call (since the mark)
+    /// mentions every one of `needles` (case-insensitive, whole tokens; see
+    /// [`logcap::mentions`]) and is logged at error level.
+    #[track_caller]
+    pub fn expect_error(&self, status: fmi2Status, what: &str, needles: &[&str]) {
+        let msgs = self.new_messages();
+        assert_eq!(status, fmi2Error, "{what}: expected fmi2Error, got {} ({status}); log:\n{}", status_name(status), logcap::render(&msgs));
+        let hit = msgs.iter().any(|m| m.level == log::Level::Error && needles.iter().all(|n| logcap::mentions(&m.message, n)));
+        assert!(hit, "{what}: returned fmi2Error but no error message mentions all of {needles:?}; messages of this call:\n{}", logcap::render(&msgs));
+    }
+    /// Assert `status == fmi2OK` and that no error was logged since the mark.
+    #[track_caller]
+    pub fn expect_ok(&self, status: fmi2Status, what: &str) {
+        let msgs = self.new_messages();
+        assert_eq!(status, fmi2OK, "{what}: expected fmi2OK, got {} ({status}); log:\n{}", status_name(status), logcap::render(&msgs));
+        let errors: Vec<_> = msgs.iter().filter(|m| m.level <= log::Level::Warn).cloned().collect();
+        assert!(errors.is_empty(), "{what}: returned fmi2OK but logged:\n{}", logcap::render(&errors));
+    }
+}
+
+/// One FMU instance through the raw API. Freed on drop.
+pub struct Inst {
+    pub fmu: &'static Fmu,
+    pub c: fmi2Component,
+    pub log: LogView,
+    _name: CString,
+    _callbacks: Box<fmi2CallbackFunctions>,
+}
+
+/// Result of [`instantiate`]: the component (maybe NULL) and the messages logged meanwhile.
+pub struct Instantiated {
+    pub c: fmi2Component,
+    pub log: LogView,
+    pub name: CString,
+    pub callbacks: Box<fmi2CallbackFunctions>,
+}
+
+/// Call `fmi2Instantiate` with the given type and GUID (NULL when `None`).
+pub fn instantiate(fmu: &'static Fmu, label: &str, fmu_type: fmi2Type, guid: Option<&str>, logging_on: bool) -> Instantiated {
+    let name_s = crate::unique_name(label);
+    let name = CString::new(name_s.clone()).unwrap();
+    let guid_c = guid.map(|g| CString::new(g).unwrap());
+    let callbacks = callbacks();
+    // SAFETY: valid strings and callbacks outliving the call (and the instance).
+    let c = unsafe {
+        (fmu.api.fmi2Instantiate)(
+            name.as_ptr(),
+            fmu_type,
+            guid_c.as_ref().map_or(std::ptr::null(), |g| g.as_ptr()),
+            fmu.resource_uri.as_ptr(),
+            &*callbacks,
+            fmi2False,
+            if logging_on { fmi2True } else { fmi2False },
+        )
+    };
+    Instantiated { c, log: LogView::new(&name_s), name, callbacks }
+}
+
+impl Inst {
+    /// A Co-Simulation instance with the FMU's own GUID, debug logging off.
+    pub fn new(fmu: &'static Fmu, label: &str) -> Inst {
+        Self::with_logging(fmu, label, false)
+    }
+
+    pub fn with_logging(fmu: &'static Fmu, label: &str, logging_on: bool) -> Inst {
+        let r = instantiate(fmu, label, fmi2CoSimulation, Some(&fmu.guid), logging_on);
+        assert!(!r.c.is_null(), "fmi2Instantiate of {} returned NULL; log:\n{}", fmu.name, logcap::render(&r.log.all()));
+        r.log.new_messages();
+        Inst { fmu, c: r.c, log: r.log, _name: r.name, _callbacks: r.callbacks }
+    }
+
+    pub fn api(&self) -> &'static Api {
+        &self.fmu.api
+    }
+
+    pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        unsafe {
+            (self.api().fmi2SetupExperiment)(self.c, fmi2False, 0.0, start, stop.is_some() as fmi2Boolean, stop.unwrap_or(0.0))
+        }
+    }
+    pub fn enter_init(&self) -> fmi2Status {
+        unsafe { (self.api().fmi2EnterInitializationMode)(self.c) }
+    }
+    pub fn exit_init(&self) -> fmi2Status {
+        unsafe { (self.api().fmi2ExitInitializationMode)(self.c) }
+    }
+    pub fn terminate(&self) -> fmi2Status {
+        unsafe { (self.api().fmi2Terminate)(self.c) }
+    }
+    pub fn reset(&self) -> fmi2Status {
+        unsafe { (self.api().fmi2Reset)(self.c) }
+    }
+    /// setup + enter + exit, each asserted OK.
+    #[track_caller]
+    pub fn init(&self, start: f64, stop: Option<f64>) {
+        self.log.expect_ok(self.setup(start, stop), "fmi2SetupExperiment");
+        self.log.expect_ok(self.enter_init(), "fmi2EnterInitializationMode");
+        self.log.expect_ok(self.exit_init(), "fmi2ExitInitializationMode");
+    }
+    /// setup + enter, then `set` (in Initialization Mode), then exit; each asserted OK.
+    #[track_caller]
+    pub fn init_with(&self, start: f64, stop: Option<f64>, set: impl FnOnce(&Inst)) {
+        self.log.expect_ok(self.setup(start, stop), "fmi2SetupExperiment");
+        self.log.expect_ok(self.enter_init(), "fmi2EnterInitializationMode");
+        set(self);
+        self.log.expect_ok(self.exit_init(), "fmi2ExitInitializationMode");
+    }
+
+    pub fn set_real(&self, vr: &[u32], v: &[f64]) -> fmi2Status {
+        assert_eq!(vr.len(), v.len());
+        unsafe { (self.api().fmi2SetReal)(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) }
+    }
+    pub fn get_real(&self, vr: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut v = vec![f64::NAN; vr.len()];
+        let s = unsafe { (self.api().fmi2GetReal)(self.c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    pub fn set_integer(&self, vr: &[u32], v: &[i32]) -> fmi2Status {
+        assert_eq!(vr.len(), v.len());
+        unsafe { (self.api().fmi2SetInteger)(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) }
+    }
+    pub fn get_integer(&self, vr: &[u32]) -> (fmi2Status, Vec<i32>) {
+        let mut v = vec![i32::MIN; vr.len()];
+        let s = unsafe { (self.api().fmi2GetInteger)(self.c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    /// Set Reals, asserting OK.
+    #[track_caller]
+    pub fn set(&self, vr: &[u32], v: &[f64]) {
+        let s = self.set_real(vr, v);
+        self.log.expect_ok(s, &format!("fmi2SetReal({vr:?}, {v:?})"));
+    }
+    /// Get Reals, asserting OK.
+    #[track_caller]
+    pub fn reals(&self, vr: &[u32]) -> Vec<f64> {
+        let (s, v) = self.get_real(vr);
+        self.log.expect_ok(s, &format!("fmi2GetReal({vr:?})"));
+        v
+    }
+    #[track_caller]
+    pub fn real(&self, vr: u32) -> f64 {
+        self.reals(&[vr])[0]
+    }
+    #[track_caller]
+    pub fn integer(&self, vr: u32) -> i32 {
+        let (s, v) = self.get_integer(&[vr]);
+        self.log.expect_ok(s, &format!("fmi2GetInteger({vr})"));
+        v[0]
+    }
+    pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
+        unsafe { (self.api().fmi2DoStep)(self.c, t, h, fmi2True) }
+    }
+    #[track_caller]
+    pub fn step(&self, t: f64, h: f64) {
+        let s = self.do_step(t, h);
+        self.log.expect_ok(s, &format!("fmi2DoStep({t}, {h})"));
+    }
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, asserted OK.
+    #[track_caller]
+    pub fn time(&self) -> f64 {
+        let mut t = f64::NAN;
+        let s = unsafe { (self.api().fmi2GetRealStatus)(self.c, fmi2LastSuccessfulTime, &mut t) };
+        self.log.expect_ok(s, "fmi2GetRealStatus(fmi2LastSuccessfulTime)");
+        t
+    }
+
+    pub fn get_state_into(&self, slot: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { (self.api().fmi2GetFMUstate)(self.c, slot) }
+    }
+    /// A new FMU state, asserted OK.
+    #[track_caller]
+    pub fn get_state(&self) -> fmi2FMUstate {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        let st = self.get_state_into(&mut s);
+        self.log.expect_ok(st, "fmi2GetFMUstate");
+        assert!(!s.is_null(), "fmi2GetFMUstate returned OK and a NULL state");
+        s
+    }
+    pub fn set_state(&self, s: fmi2FMUstate) -> fmi2Status {
+        unsafe { (self.api().fmi2SetFMUstate)(self.c, s) }
+    }
+    pub fn free_state(&self, s: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { (self.api().fmi2FreeFMUstate)(self.c, s) }
+    }
+    /// Serialize, asserting OK.
+    #[track_caller]
+    pub fn serialize(&self, s: fmi2FMUstate) -> Vec<u8> {
+        let mut n = 0usize;
+        let st = unsafe { (self.api().fmi2SerializedFMUstateSize)(self.c, s, &mut n) };
+        self.log.expect_ok(st, "fmi2SerializedFMUstateSize");
+        assert!(n > 0, "fmi2SerializedFMUstateSize = 0");
+        let mut buf = vec![0u8; n];
+        let st = unsafe { (self.api().fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut fmi2Byte, n) };
+        self.log.expect_ok(st, "fmi2SerializeFMUstate");
+        buf
+    }
+    /// `fmi2DeSerializeFMUstate` into `slot` (NULL: a new state).
+    pub fn deserialize_into(&self, bytes: &[u8], slot: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { (self.api().fmi2DeSerializeFMUstate)(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), slot) }
+    }
+    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
+        let cs: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
+        let ps: Vec<fmi2String> = cs.iter().map(|c| c.as_ptr()).collect();
+        unsafe { (self.api().fmi2SetDebugLogging)(self.c, on as fmi2Boolean, ps.len(), if ps.is_empty() { std::ptr::null() } else { ps.as_ptr() }) }
+    }
+}
+
+impl Drop for Inst {
+    fn drop(&mut self) {
+        // SAFETY: `c` came from fmi2Instantiate and is freed once.
+        unsafe { (self.fmu.api.fmi2FreeInstance)(self.c) };
+    }
+}
+
+/// `fmi2GetTypesPlatform()` / `fmi2GetVersion()` as Rust strings.
+pub fn c_string(p: fmi2String) -> String {
+    assert!(!p.is_null(), "NULL string");
+    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+}
