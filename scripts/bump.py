@@ -26,7 +26,8 @@ Outputs (directory ``--out``, default ``out/``):
 
 * ``body_displacement.png`` -- z_b(t) for each voltage, plus the road z_r(t);
 * ``damper_force.png``      -- damper force F(t) for each voltage;
-* ``hysteresis_F_v.png``    -- F vs v_rel from the bump's leading edge to the stop time;
+* ``hysteresis_F_v.png``    -- F vs v_rel during the bump (thick) and in the 1.5 s after its
+  trailing edge (thin);
 * ``bump_results.csv``      -- the table (one row per voltage).
 
 Progress of each run is printed to stderr at every 10 %.
@@ -57,6 +58,8 @@ SETTLING_BAND = 0.02  # fraction of the peak
 #: default stop time [s]: the car FMU's DefaultExperiment (6 s) is too short to see the
 #: response settle into the 2 % band
 DEFAULT_STOP = 15.0
+#: the F - v_rel plot shows the bump and this many seconds after its trailing edge
+HYSTERESIS_AFTER = 1.5
 
 
 def settling_time(t: np.ndarray, z: np.ndarray, t_start: float, band: float,
@@ -106,7 +109,7 @@ def add_reductions(rows: list[dict]) -> None:
         r["settling_reduction_s"] = base["settling_time_s"] - r["settling_time_s"]
 
 
-def print_table(rows, step, stop_time, bump, stream=sys.stdout) -> None:
+def print_table(rows, step, stop_time, bump, hold: float = 1.0, stream=sys.stdout) -> None:
     horizon = stop_time - bump["bump_start"]
     p = lambda *a: print(*a, file=stream)  # noqa: E731
     p(f"\nQuarter car + MR damper, square bump {bump['bump_height'] * 1e3:g} mm from "
@@ -122,7 +125,8 @@ def print_table(rows, step, stop_time, bump, stream=sys.stdout) -> None:
           f"{('%.3f' % tr) if not math.isnan(tr) else 'n/a':>14}")
     p("legend: peak z_b = max |z_b(t)|; reduction [%] = 100 (peak(0 V) - peak(u)) / peak(0 V);")
     p(f"        settling = time from the bump's leading edge (t = {bump['bump_start']:g} s) "
-      f"until |z_b| stays within {SETTLING_BAND * 100:g} % of the run's peak until the end;")
+      f"until |z_b| stays within {SETTLING_BAND * 100:g} % of the run's peak up to the stop")
+    p(f"        time (and for >= {hold:g} s; '> x' = not settled within the run);")
     p("        reduction [s] = settling(0 V) - settling(u).")
 
 
@@ -179,15 +183,23 @@ def plot(results, rows, bump, out: Path) -> list[Path]:
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 6))
+    t_on = bump["bump_start"]
+    t_off = bump["bump_start"] + bump["bump_width"]
+    t_after = t_off + HYSTERESIS_AFTER
     for i, (u, res) in enumerate(results.items()):
-        m = res.time >= bump["bump_start"]
-        ax.plot(res["car.v_rel"][m], res["damper.F"][m], color=colors[i % len(colors)],
-                lw=0.8, label=f"u = {u:g} V")
+        c = colors[i % len(colors)]
+        during = (res.time >= t_on) & (res.time <= t_off)
+        after = (res.time >= t_off) & (res.time <= t_after)
+        ax.plot(res["car.v_rel"][during], res["damper.F"][during], color=c, lw=1.4,
+                label=f"u = {u:g} V, on the bump")
+        ax.plot(res["car.v_rel"][after], res["damper.F"][after], color=c, lw=0.6, alpha=0.6,
+                label=f"u = {u:g} V, {HYSTERESIS_AFTER:g} s after it")
     ax.axhline(0, color="k", lw=0.5)
     ax.axvline(0, color="k", lw=0.5)
     ax.set_xlabel("piston velocity $v_{rel}$ [m/s] (extension positive)")
     ax.set_ylabel("damper force F [N]")
-    ax.set_title(f"Damper F - v_rel, t >= {bump['bump_start']:g} s (bump and response)")
+    ax.set_title(f"Damper F - v_rel during the bump ({t_on:g}-{t_off:g} s) and "
+                 f"{HYSTERESIS_AFTER:g} s after")
     ax.grid(True, alpha=0.3)
     ax.legend()
     files.append(out / "hysteresis_F_v.png")
@@ -207,8 +219,8 @@ def parse_voltages(values) -> list[float]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         description="Co-simulate the paper's 5 cm square bump at constant coil voltages.",
-        epilog="Settling time: from the bump's leading edge until |z_b| stays within 2 %% of "
-               "the run's peak.")
+        epilog="Settling time: from the bump's leading edge until |z_b| stays within 2 % of "
+               "the run's peak until the end of the run (for at least --settle-hold s).")
     ap.add_argument("--step", type=float, default=1e-3, help="communication step [s] (1e-3)")
     ap.add_argument("--stop-time", type=float, default=DEFAULT_STOP,
                     help=f"stop time [s] (default {DEFAULT_STOP:g}: long enough to observe "
@@ -247,7 +259,7 @@ def main(argv=None) -> int:
         results[u] = res
         rows.append(analyse(res, u, bump["bump_start"], args.settle_hold))
     add_reductions(rows)
-    print_table(rows, args.step, stop, bump)
+    print_table(rows, args.step, stop, bump, args.settle_hold)
     write_csv(rows, args.out / "bump_results.csv")
     files = plot(results, rows, bump, args.out)
     print(f"\nwrote {args.out / 'bump_results.csv'}")

@@ -163,6 +163,7 @@ def write_ssp(out=DEFAULT_OUT, voltage: float = DEFAULT_VOLTAGE, stop_time: floa
             zf.writestr("SystemStructure.ssd", xml)
             zf.write(damper_fmu, COMPONENTS["damper"][0])
             zf.write(car_fmu, COMPONENTS["car"][0])
+        tmp_path.chmod(0o644)  # NamedTemporaryFile creates it 0600
         tmp_path.replace(out)
     finally:
         tmp_path.unlink(missing_ok=True)

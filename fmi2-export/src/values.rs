@@ -19,6 +19,14 @@ fn lookup<M: Model>(vr: fmi2ValueReference, want: BaseType) -> Result<&'static V
     Ok(v)
 }
 
+/// Append the rejected value to a lookup failure of a set.
+fn with_value(f: Fail, x: &dyn std::fmt::Display) -> Fail {
+    match f {
+        Fail::Reject(m) => Fail::Reject(format!("{m}; value {x} not set")),
+        other => other,
+    }
+}
+
 fn check_settable<M: Model>(inst: &Instance<M>, vr: fmi2ValueReference, v: &Variable<M>) -> Result<(), Fail> {
     if !v.settable() || matches!(v.causality, Causality::Output | Causality::Local | Causality::CalculatedParameter | Causality::Independent) {
         return reject(format!("variable `{}` (vr {vr}) has causality {:?} and cannot be set", v.name, v.causality));
@@ -82,7 +90,7 @@ pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference
         let xs = c_slice(values, n, "value")?;
         let mut todo = Vec::with_capacity(n);
         for (&r, &x) in vrs.iter().zip(xs) {
-            let v = lookup::<M>(r, BaseType::Real)?;
+            let v = lookup::<M>(r, BaseType::Real).map_err(|e| with_value(e, &x))?;
             check_settable(inst, r, v)?;
             check_value(r, v, x, &x)?;
             todo.push((v, x));
@@ -104,7 +112,7 @@ pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
         let xs = c_slice(values, n, "value")?;
         let mut todo = Vec::with_capacity(n);
         for (&r, &x) in vrs.iter().zip(xs) {
-            let v = lookup::<M>(r, BaseType::Integer)?;
+            let v = lookup::<M>(r, BaseType::Integer).map_err(|e| with_value(e, &x))?;
             check_settable(inst, r, v)?;
             check_value(r, v, x as f64, &x)?;
             todo.push((v, x));
@@ -126,7 +134,7 @@ pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
         let xs = c_slice(values, n, "value")?;
         let mut todo = Vec::with_capacity(n);
         for (&r, &x) in vrs.iter().zip(xs) {
-            let v = lookup::<M>(r, BaseType::Boolean)?;
+            let v = lookup::<M>(r, BaseType::Boolean).map_err(|e| with_value(e, &x))?;
             check_settable(inst, r, v)?;
             todo.push((v, x != fmi2False));
         }

@@ -30,7 +30,7 @@ OUT = os.path.join(HERE, "out")
 MB, MW, K, KT = 342.0, 38.0, 12500.0, 76000.0
 H = 0.05            # bump height [m] ("5 cm square pulse")
 T0 = 0.5            # bump leading edge used in the study [s]
-T_AFTER = 12.0      # simulated time after the trailing edge [s]
+T_AFTER = 8.0      # simulated time after the trailing edge [s]
 TAIL = 3.0          # final-value window at the end of the run [s]
 RTOL, ATOL = 1e-10, 1e-12
 MAX_STEP = 0.01     # [s]; integration is piecewise between road edges
@@ -58,8 +58,10 @@ CANDIDATES = {
     "h  c with k_wb=800 (bench)": (500.0, 80.0, 800.0, 1000.0),
 }
 NO_QC = {"f  daN, mm"}   # 16 kN at 0.3 m/s on the bench: not simulated in the car
+SHORT = {"g  c with k_w in daN", "h  c with k_wb=800 (bench)"}  # only widths 1 s, step
 CHOSEN = "c  N, cm"
-FINE_WIDTHS = [0.4, 0.5, 0.6, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0]
+DEFAULT_W = 2.0      # recommended default bump width [s]
+FINE_WIDTHS = [0.4, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0]
 WIDTHS = [0.05, 0.1, 0.25, 0.5, 1.0, 2.0, None]     # None = step ("long" bump)
 VOLTS = [0.0, 1.0, 2.0]
 
@@ -132,14 +134,14 @@ def quarter_car(p, u, width, t0=T0, t_after=T_AFTER):
     return np.concatenate(T), np.concatenate(Y, axis=1)
 
 
-def settling(t, zb, frac, t0=T0):
+def settling(t, zb, frac, t0=T0, ref=None):
     """Last time |z_b - z_final| > frac*max|z_b|, measured from the leading edge.
     z_final = mean of z_b over the last TAIL seconds of the run (the Dahl element
     leaves a small static offset and, at 1-2 V, a tiny slowly decaying wheel-hop
     ripple, so the band is centred on the actual rest position, not on the road).
     Returns inf if the band is still left during the last TAIL seconds."""
     tail = t > t[-1] - TAIL
-    zf = np.mean(zb[tail])
+    zf = np.mean(zb[tail]) if ref is None else ref
     thr = frac * np.max(np.abs(zb))
     out = np.nonzero(np.abs(zb - zf) > thr)[0]
     if len(out) == 0:
@@ -164,6 +166,7 @@ def qc_metrics(job):
     return (name, u, width, dict(
         peak=zb[ipk], t_peak=t[ipk] - T0,
         ts5=settling(t, zb, 0.05), ts2=settling(t, zb, 0.02),
+        ts5_road=settling(t, zb, 0.05, ref=H if width is None else 0.0),
         z_end=np.mean(zb[t > t[-1] - TAIL]), tail_pp=np.ptp(zb[last]),
         xrel_max=np.max(np.abs(y[0] - y[2])), vrel_max=np.max(np.abs(y[1] - y[3])),
         Fmax=np.max(np.abs(F)), traj=(t[keep], zb[keep], y[2][keep])))
@@ -244,41 +247,52 @@ def main():
 
     # ------------------------------------------------------------- quarter car
     qnames = [n for n in names if n not in NO_QC]
-    jobs = [(n, CANDIDATES[n], u, w) for n in qnames for w in WIDTHS for u in VOLTS]
+    widths_of = {n: ([1.0, None] if n in SHORT else WIDTHS) for n in qnames}
+    jobs = [(n, CANDIDATES[n], u, w) for n in qnames for w in widths_of[n] for u in VOLTS]
+    jobs.sort(key=lambda j: j[0] in SHORT or j[0].startswith("a"), reverse=True)
     jobs += [(CHOSEN, CANDIDATES[CHOSEN], u, w) for w in FINE_WIDTHS
              if w not in WIDTHS for u in VOLTS]
     # robustness of the settling numbers to the run length (final-value window)
-    jobs += [("len+6s", CANDIDATES[CHOSEN], u, 1.0, T_AFTER + 6.0) for u in VOLTS]
+    jobs += [("len+6s", CANDIDATES[CHOSEN], u, DEFAULT_W, T_AFTER + 6.0) for u in VOLTS]
     with Pool(min(2, os.cpu_count() or 1)) as pool:
         res = pool.map(qc_metrics, jobs, chunksize=1)
     R = {(n, u, w): r for n, u, w, r in res}
 
     print(f"## Quarter car, 5 cm square bump, leading edge t = {T0} s, run to "
           f"{T_AFTER:g} s after the trailing edge; settling time from the leading edge\n")
-    qc_table(R, qnames, WIDTHS)
+    qc_table(R, [n for n in qnames if n not in SHORT], WIDTHS)
+    qc_table(R, [n for n in qnames if n in SHORT], [1.0, None])
     print(f"## Chosen interpretation {CHOSEN}: bump-width scan\n")
     qc_table(R, [CHOSEN], sorted(set(FINE_WIDTHS) | {w for w in WIDTHS if w}) + [None])
-    print(f"## Run-length check ({CHOSEN}, width 1 s, run {T_AFTER+6:g} s after the edge)\n")
-    qc_table(R, ["len+6s"], [1.0])
+    print(f"## Run-length check ({CHOSEN}, width {DEFAULT_W:g} s, run {T_AFTER+6:g} s after the edge)\n")
+    qc_table(R, ["len+6s"], [DEFAULT_W])
+    print(f"## {CHOSEN}: 5 % settling with the band centred on the road level (0, or H for the step)\n")
+    print("| width s | t_s5,road 0/1/2V s | dt 1V | dt 2V |")
+    print("|---|---|---|---|")
+    for w in sorted(set(FINE_WIDTHS) | {w for w in WIDTHS if w}) + [None]:
+        r0, r1, r2 = (R[(CHOSEN, u, w)]["ts5_road"] for u in VOLTS)
+        print(f"| {wlabel(w)} | {fmt_ts(r0)}/{fmt_ts(r1)}/{fmt_ts(r2)} | {fmt_d(r0, r1)} | {fmt_d(r0, r2)} |")
+    print()
 
-    print("## Physical indicators, width 1 s\n")
+    print(f"## Physical indicators, width {DEFAULT_W:g} s (g, h: 1 s)\n")
     print("| cand | u V | max abs x_rel cm | max abs v_rel m/s | max abs F N | z_final mm |")
     print("|---|---|---|---|---|---|")
     for n in qnames:
         for u in VOLTS:
-            r = R[(n, u, 1.0)]
+            r = R[(n, u, DEFAULT_W if DEFAULT_W in widths_of[n] else 1.0)]
             print(f"| {n} | {u:g} | {r['xrel_max']*100:.2f} | {r['vrel_max']:.2f} "
                   f"| {r['Fmax']:.0f} | {r['z_end']*1000:.2f} |")
     print()
 
     # ------------------------------------------------------------- plots
-    for w in (1.0, 0.1, None):
+    for w in (DEFAULT_W, None):
         fig, axs = plt.subplots(2, 4, figsize=(16, 7), sharex=True)
         for ax, n in zip(axs.flat, qnames):
+            ww = w if (n, 0.0, w) in R else 1.0
             for u in VOLTS:
-                t, zb, zw = R[(n, u, w)]["traj"]
+                t, zb, zw = R[(n, u, ww)]["traj"]
                 ax.plot(t, zb * 100, label=f"{u:g} V")
-            ax.set_title(n, fontsize=9); ax.grid(alpha=.3); ax.set_xlim(0, 8)
+            ax.set_title(n + ("" if ww == w else " (width 1 s)"), fontsize=9); ax.grid(alpha=.3); ax.set_xlim(0, 10)
             ax.set_xlabel("t [s]"); ax.set_ylabel("z_b [cm]")
         axs.flat[0].legend()
         for ax in list(axs.flat)[len(qnames):]:
@@ -290,21 +304,21 @@ def main():
 
     fig, axs = plt.subplots(1, 2, figsize=(13, 4.5))
     for u in VOLTS:
-        r = R[(CHOSEN, u, 1.0)]
+        r = R[(CHOSEN, u, DEFAULT_W)]
         t, zb, zw = r["traj"]
         axs[0].plot(t, zb * 100, label=f"{u:g} V: peak {r['peak']*100:.2f} cm, "
                     f"t_s5 {fmt_ts(r['ts5'])} s, t_s2 {fmt_ts(r['ts2'])} s")
         axs[1].plot(t, zb * 100)
-    axs[0].set_xlim(0, 8); axs[1].set_xlim(1.5, 10); axs[1].set_ylim(-0.5, 0.5)
+    axs[0].set_xlim(0, 10); axs[1].set_xlim(2.5, 12); axs[1].set_ylim(-0.5, 0.5)
     for ax in axs:
         ax.grid(alpha=.3); ax.set_xlabel("t [s]"); ax.set_ylabel("z_b [cm]")
-    pk0 = abs(R[(CHOSEN, 0.0, 1.0)]["peak"]) * 100
+    pk0 = abs(R[(CHOSEN, 0.0, DEFAULT_W)]["peak"]) * 100
     for f_ in (0.05, 0.02):
         axs[1].axhline(f_ * pk0, color="k", lw=.6, ls="--")
         axs[1].axhline(-f_ * pk0, color="k", lw=.6, ls="--")
     axs[0].legend(fontsize=8)
     axs[0].set_title(f"default {CHOSEN}: k_d=500, k_wa=80, k_wb=80, rho=1000; bump 5 cm, "
-                     f"{T0} s + 1 s", fontsize=9)
+                     f"{T0} s + {DEFAULT_W:g} s", fontsize=9)
     axs[1].set_title("tail, with 5 % / 2 % of the 0 V peak (dashed)", fontsize=9)
     fig.tight_layout(); fig.savefig(os.path.join(OUT, "default_scenario.png"), dpi=100)
     plt.close(fig)

@@ -3,10 +3,11 @@
 Each case must make an FMI call fail with ``fmi2Error`` (fmpy raises ``FMICallException``)
 and the FMU's log (captured through the fmi2CallbackLogger, ``cosim.LogRecorder``) must name
 the function, the variable and the offending value.  Cases: ``m_b = -1`` (car), ``rho = -1``
-(damper) -- set before initialisation, the error may come from ``fmi2SetReal`` or at the
-latest from ``fmi2EnterInitializationMode``/``fmi2ExitInitializationMode``; a NaN input
+(damper), also ``w_start = 1.5`` and the Integer ``road = 7`` -- set before initialisation,
+the error may come from ``fmi2SetReal`` or at the latest from
+``fmi2EnterInitializationMode``/``fmi2ExitInitializationMode``; a NaN input
 (``v_rel``, ``F_d``) in step mode; an unknown value reference in ``fmi2SetReal`` and
-``fmi2GetReal``.
+``fmi2GetReal`` (there the offending value is the value reference, which the log must name).
 """
 
 import math
@@ -37,21 +38,26 @@ def _check_log(log: cosim.LogRecorder, function: str, *needles: str):
     assert errors, f"no message logged with status error:\n{text}"
 
 
-@pytest.mark.parametrize("which,name", [("car", "m_b"), ("damper", "rho")])
-def test_negative_parameter_rejected(which, name, damper_fmu, car_fmu):
+@pytest.mark.parametrize("which,name,value,pattern", [
+    ("car", "m_b", -1.0, r"-1(\.0+)?\b"),
+    ("damper", "rho", -1.0, r"-1(\.0+)?\b"),
+    ("damper", "w_start", 1.5, r"\b1\.5\b"),   # |w_start| <= 1
+    ("car", "road", 7, r"\b7\b"),               # Integer parameter, codes 0..3
+])
+def test_out_of_range_parameter_rejected(which, name, value, pattern, damper_fmu, car_fmu):
     path = car_fmu if which == "car" else damper_fmu
     log = cosim.LogRecorder()
     with cosim.FmuSlave(path, logger=log, initialize=False) as s:
         s.fmu.setupExperiment(startTime=0.0)
 
         def attempt():
-            s.set_values({name: -1.0})
+            s.set_values({name: value})
             s.fmu.enterInitializationMode()
             s.fmu.exitInitializationMode()
 
         exc = _fails(attempt)
         assert exc.status == FMI2_ERROR, exc
-        _check_log(log, exc.function, rf"\b{name}\b", r"-1(\.0+)?\b")
+        _check_log(log, exc.function, rf"\b{name}\b", pattern)
 
 
 @pytest.mark.parametrize("which,name", [("damper", "v_rel"), ("car", "F_d")])
@@ -80,9 +86,10 @@ def test_unknown_value_reference_rejected(which, op, damper_fmu, car_fmu):
         if op == "set":
             exc = _fails(lambda: s.fmu.setReal([bad_vr], [123.5]))
             assert exc.function == "fmi2SetReal"
-            _check_log(log, "fmi2SetReal", str(bad_vr), r"123\.5")
+            # the offending value is the value reference itself
+            _check_log(log, "fmi2SetReal", rf"\b{bad_vr}\b")
         else:
             exc = _fails(lambda: s.fmu.getReal([bad_vr]))
             assert exc.function == "fmi2GetReal"
-            _check_log(log, "fmi2GetReal", str(bad_vr))
+            _check_log(log, "fmi2GetReal", rf"\b{bad_vr}\b")
         assert exc.status == FMI2_ERROR, exc

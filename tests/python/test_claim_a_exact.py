@@ -5,8 +5,10 @@ once the exact numpy sub-steppers of ``reference.py`` (damper: closed-form
 ``w(h) = s + (w0 - s) exp(-rho |v| h)``; car: matrix exponential of the augmented system,
 split at the bump edges).  Any difference is then the FMUs' internal integration error.
 
-Tolerance: relative peak error <= 1e-6 for z_b and F (also checked: z_w, w), at the large
-step h = 10 ms (where a non-exact internal integrator would show most) and at h = 1 ms.
+Tolerance: relative peak error <= 1e-6 for z_b and F (also checked: z_w, w, E_dissipated),
+at the large step h = 10 ms (where a non-exact internal integrator would show most), at
+h = 7 ms (the bump edges at 0.5 s / 1.0 s fall *inside* communication steps, so the car must
+split its step there; the last step is shorter) and at h = 1 ms.
 """
 
 import pytest
@@ -18,7 +20,7 @@ from conftest import VOLTAGES
 TOL = 1e-6
 
 
-@pytest.mark.parametrize("h", [1e-2, 1e-3])
+@pytest.mark.parametrize("h", [1e-2, 7e-3, 1e-3])
 @pytest.mark.parametrize("u", VOLTAGES)
 def test_claim_a_fmus_equal_exact_substeppers(session_cache, u, h, report):
     fmu = session_cache.cosim(u, h)

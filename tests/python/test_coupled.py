@@ -16,9 +16,10 @@ import reference
 from conftest import VOLTAGES
 
 #: communication step [s] -> bound on the relative peak error of z_b.  The coupling error of
-#: the Jacobi/ZOH master is first order, measured ~ 4-8 (h / 1 s): the bounds leave a factor
-#: of ~2.5 above the largest value measured over 0/1/2 V.
-ERROR_BOUNDS = {1e-2: 0.2, 1e-3: 0.02, 1e-4: 0.002}
+#: the Jacobi/ZOH master is first order; measured with the default parameters (largest of
+#: 0/1/2 V, at 2 V): 0.136 at 10 ms, 7.7e-3 at 1 ms, 7.7e-4 at 0.1 ms.  The bounds leave a
+#: factor >= 2.2 above these.
+ERROR_BOUNDS = {1e-2: 0.3, 1e-3: 0.02, 1e-4: 0.002}
 
 CONVERGENCE_STEPS = (4e-3, 2e-3, 1e-3, 5e-4)
 MIN_ORDER = 0.9

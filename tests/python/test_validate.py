@@ -4,6 +4,9 @@ Tolerance: none -- ``fmpy.validation.validate_fmu`` must report zero problems, a
 variable of the contract must exist with the stated causality, type and unit.
 """
 
+import subprocess
+import sys
+
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
@@ -53,6 +56,16 @@ def test_fmpy_validate_reports_no_problems(which, damper_fmu, car_fmu):
     path = damper_fmu if which == "damper" else car_fmu
     problems = validate_fmu(str(path))
     assert problems == [], f"fmpy validate {path.name}:\n" + "\n".join(problems)
+
+
+@pytest.mark.parametrize("which", ["damper", "car"])
+def test_fmpy_command_line_validate(which, damper_fmu, car_fmu):
+    """The same through fmpy's command line, ``python -m fmpy.cli validate <fmu>``."""
+    path = damper_fmu if which == "damper" else car_fmu
+    out = subprocess.run([sys.executable, "-m", "fmpy.cli", "validate", str(path)],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "No problems found." in out.stdout, out.stdout + out.stderr
 
 
 @pytest.mark.parametrize("which", ["damper", "car"])

@@ -43,7 +43,16 @@ fn package_of(name: &str) -> &'static str {
         .unwrap_or_else(|| panic!("unknown FMU `{name}` (known: mr_damper, quarter_car)"))
 }
 
-/// `<repo>/dist/<name>.fmu`. When it is missing it is built: `cargo build --release -p <crate>`
+/// Where the packaged FMUs are: `$FMU_DIST_DIR` if set (absolute), else `<repo>/dist`.
+pub fn dist_dir() -> PathBuf {
+    match std::env::var_os("FMU_DIST_DIR") {
+        Some(d) if !d.is_empty() => PathBuf::from(d),
+        _ => repo_root().join("dist"),
+    }
+}
+
+/// `<dist>/<name>.fmu` (see [`dist_dir`]). When it is missing it is built:
+/// `cargo build --release -p <crate>`
 /// with `CARGO_TARGET_DIR=<repo>/target/nested` (a nested cargo on the outer target dir would
 /// wait forever on the lock held by the `cargo test` that runs us), then the packaging binary
 /// `package-<name> --out <tmp>`; the result is moved into `dist/` atomically.
@@ -54,7 +63,8 @@ pub fn fmu(name: &str) -> PathBuf {
     static LOCK: Mutex<()> = Mutex::new(());
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let root = repo_root();
-    let path = root.join("dist").join(format!("{name}.fmu"));
+    let dist = dist_dir();
+    let path = dist.join(format!("{name}.fmu"));
     if path.is_file() {
         return path;
     }
@@ -75,7 +85,6 @@ pub fn fmu(name: &str) -> PathBuf {
     assert!(status.success(), "{hint}\n(`cargo build --release -p {package}` failed: {status})");
     let packager = nested.join("release").join(format!("package-{name}"));
     assert!(packager.is_file(), "{hint}\n(packaging binary {} not found after the build)", packager.display());
-    let dist = root.join("dist");
     std::fs::create_dir_all(&dist).unwrap_or_else(|e| panic!("{hint}\n(cannot create {}: {e})", dist.display()));
     let tmp = tempfile::Builder::new()
         .prefix(".package-")
@@ -312,5 +321,102 @@ macro_rules! __fmi2_check_fns {
             let p: $crate::sys::$ty = Some($m::$name);
             $v.push((stringify!($name), p.map(|p| p as usize).unwrap_or(0)));
         )*
+    };
+}
+
+/// The `#[test]`s of a `signatures_*` target for the FMU crate `$fmu` (e.g. `mr_damper`), whose
+/// packaged archive is `dist/<$fmu>.fmu`. Expands [`assert_fmi2_signatures!`] too.
+#[macro_export]
+macro_rules! fmi2_signature_tests {
+    ($fmu:ident) => {
+        $crate::assert_fmi2_signatures!($fmu);
+
+        /// All 34 functions went through the header types, are distinct and non-NULL.
+        #[test]
+        fn every_export_has_the_signature_of_the_official_header() {
+            let v = fmi2_signature_check::exported_functions();
+            assert_eq!(v.len(), 34, "{v:?}");
+            let mut addrs: Vec<usize> = v.iter().map(|(_, a)| *a).collect();
+            assert!(addrs.iter().all(|&a| a != 0));
+            addrs.sort();
+            addrs.dedup();
+            assert_eq!(addrs.len(), 34, "two exports share one address: {v:?}");
+        }
+
+        /// `fmi2GetTypesPlatform` / `fmi2GetVersion` return the header's constants.
+        #[test]
+        fn types_platform_and_version_are_the_header_constants() {
+            let tp: $crate::sys::fmi2GetTypesPlatformTYPE = Some($fmu::fmi2_functions::fmi2GetTypesPlatform);
+            let ver: $crate::sys::fmi2GetVersionTYPE = Some($fmu::fmi2_functions::fmi2GetVersion);
+            let tp = unsafe { ::std::ffi::CStr::from_ptr(tp.unwrap()()) };
+            let ver = unsafe { ::std::ffi::CStr::from_ptr(ver.unwrap()()) };
+            assert_eq!(tp.to_bytes_with_nul(), &$crate::sys::fmi2TypesPlatform[..]);
+            assert_eq!(ver.to_bytes_with_nul(), &$crate::sys::fmi2Version[..]);
+        }
+
+        /// The GUID the linked sources compute equals the one in the packaged XML: the archive
+        /// in dist/ is not stale (otherwise re-run ./scripts/build).
+        #[test]
+        fn packaged_guid_matches_the_sources() {
+            let guid = $fmu::fmu_guid().expect("fmu_guid()");
+            let ex = $crate::extract(&$crate::fmu(stringify!($fmu)));
+            let xml_guid = $crate::xml_attr(&ex.model_description, "fmiModelDescription", "guid").expect("guid attribute");
+            assert_eq!(xml_guid, guid, "dist/{}.fmu was built from other sources: run ./scripts/build", stringify!($fmu));
+        }
+
+        /// Call the linked (rlib) fmi2Instantiate through the header's pointer type with the
+        /// header's callback struct (the transmuted pointer), then a short run through the header
+        /// types, then a wrong GUID (NULL + log).
+        #[test]
+        fn instantiate_through_the_header_types() {
+            use $crate::sys;
+            $crate::logcap::install();
+            let inst = fmi2_signature_check::instantiate().unwrap();
+            let cb = sys::fmi2CallbackFunctions {
+                logger: Some(sys::logger::callback_logger_handler),
+                allocateMemory: None,
+                freeMemory: None,
+                stepFinished: None,
+                componentEnvironment: ::std::ptr::null_mut(),
+            };
+            // Both directions of the field-by-field conversion are the identity.
+            let back = fmi2_signature_check::callbacks_ours_to_sys(fmi2_signature_check::callbacks_sys_to_ours(cb));
+            assert_eq!(back.logger.map(|p| p as usize), cb.logger.map(|p| p as usize));
+            let name = $crate::unique_name("sig");
+            let cname = ::std::ffi::CString::new(name.clone()).unwrap();
+            let guid = ::std::ffi::CString::new($fmu::fmu_guid().unwrap()).unwrap();
+            let res = c"file:///nonexistent/resources";
+            let c = unsafe { inst(cname.as_ptr(), sys::fmi2Type_fmi2CoSimulation, guid.as_ptr(), res.as_ptr(), &cb, 0, 0) };
+            assert!(!c.is_null(), "log: {}", $crate::logcap::render(&$crate::logcap::messages_for(&name)));
+            let f = &$fmu::fmi2_functions::fmi2SetupExperiment;
+            let setup: sys::fmi2SetupExperimentTYPE = Some(*f);
+            let enter: sys::fmi2EnterInitializationModeTYPE = Some($fmu::fmi2_functions::fmi2EnterInitializationMode);
+            let exit: sys::fmi2ExitInitializationModeTYPE = Some($fmu::fmi2_functions::fmi2ExitInitializationMode);
+            let step: sys::fmi2DoStepTYPE = Some($fmu::fmi2_functions::fmi2DoStep);
+            let get: sys::fmi2GetRealTYPE = Some($fmu::fmi2_functions::fmi2GetReal);
+            let free: sys::fmi2FreeInstanceTYPE = Some($fmu::fmi2_functions::fmi2FreeInstance);
+            unsafe {
+                assert_eq!(setup.unwrap()(c, 0, 0.0, 0.0, 1, 1.0), sys::fmi2Status_fmi2OK);
+                assert_eq!(enter.unwrap()(c), sys::fmi2Status_fmi2OK);
+                assert_eq!(exit.unwrap()(c), sys::fmi2Status_fmi2OK);
+                for i in 0..10 {
+                    assert_eq!(step.unwrap()(c, i as f64 * 0.01, 0.01, 1), sys::fmi2Status_fmi2OK);
+                }
+                let vr = [0u32, 1];
+                let mut v = [f64::NAN; 2];
+                assert_eq!(get.unwrap()(c, vr.as_ptr(), 2, v.as_mut_ptr()), sys::fmi2Status_fmi2OK);
+                assert!(v.iter().all(|x| x.is_finite()), "{v:?}");
+                free.unwrap()(c);
+            }
+            let bad = c"{00000000-0000-0000-0000-000000000000}";
+            let c = unsafe { inst(cname.as_ptr(), sys::fmi2Type_fmi2CoSimulation, bad.as_ptr(), res.as_ptr(), &cb, 0, 0) };
+            assert!(c.is_null(), "fmi2Instantiate accepted a wrong GUID");
+            let msgs = $crate::logcap::messages_for(&name);
+            assert!(
+                msgs.iter().any(|m| $crate::logcap::mentions(&m.message, "fmi2Instantiate") && m.message.contains("{00000000-0000-0000-0000-000000000000}")),
+                "no log naming fmi2Instantiate and the wrong GUID:\n{}",
+                $crate::logcap::render(&msgs)
+            );
+        }
     };
 }

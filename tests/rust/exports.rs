@@ -1,0 +1,184 @@
+//! The packaged archives: layout, and the dynamic symbols of the shared libraries inside.
+//!
+//! * the archive holds exactly `modelDescription.xml`, `binaries/linux64/<modelIdentifier>.so`
+//!   and optionally `documentation/...` (directory entries of those allowed);
+//! * `<modelIdentifier>` is the one of `<CoSimulation>` in the XML, there is no
+//!   `<ModelExchange>`, `fmiVersion="2.0"`;
+//! * `nm -D --defined-only` lists every FMI 2.0 Co-Simulation function as a text symbol (`T`),
+//!   and no other `fmi2*` symbol;
+//! * the library needs nothing beyond the C runtime (`readelf -d` NEEDED entries).
+
+use integration_tests::{extract, fmu, xml_attr};
+use std::collections::BTreeSet;
+use std::process::Command;
+
+/// Every function a FMI 2.0 Co-Simulation FMU must export (fmi2Functions.h, common + CS).
+const REQUIRED: &[&str] = &[
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// Shared objects a portable linux64 FMU may depend on (glibc and the GCC runtime).
+const ALLOWED_NEEDED: &[&str] = &[
+    "libc.so.6",
+    "libm.so.6",
+    "libgcc_s.so.1",
+    "libpthread.so.0",
+    "libdl.so.2",
+    "librt.so.1",
+    "libutil.so.1",
+    "ld-linux-x86-64.so.2",
+];
+
+/// `(symbol type, name)` of every defined dynamic symbol.
+fn defined_dynamic_symbols(so: &std::path::Path) -> Vec<(String, String)> {
+    let out = Command::new("nm")
+        .args(["-D", "--defined-only"])
+        .arg(so)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run `nm` (binutils) on {}: {e}", so.display()));
+    assert!(out.status.success(), "nm -D --defined-only {} failed: {}", so.display(), String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            match f.as_slice() {
+                [_addr, ty, name] => Some((ty.to_string(), name.to_string())),
+                [ty, name] => Some((ty.to_string(), name.to_string())),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+fn check_symbols(name: &str) {
+    let ex = extract(&fmu(name));
+    let id = xml_attr(&ex.model_description, "CoSimulation", "modelIdentifier").expect("modelIdentifier");
+    let so = ex.shared_library(&id);
+    let syms = defined_dynamic_symbols(&so);
+    let fmi2: Vec<&(String, String)> = syms.iter().filter(|(_, n)| n.starts_with("fmi2")).collect();
+    let exported: BTreeSet<&str> = fmi2.iter().map(|(_, n)| n.as_str()).collect();
+    let required: BTreeSet<&str> = REQUIRED.iter().copied().collect();
+    let missing: Vec<_> = required.difference(&exported).collect();
+    let extra: Vec<_> = exported.difference(&required).collect();
+    assert!(missing.is_empty(), "{name}: {} does not export {missing:?}", so.display());
+    assert!(extra.is_empty(), "{name}: {} exports fmi2 symbols that are not FMI 2.0 CS functions: {extra:?}", so.display());
+    for (ty, n) in &fmi2 {
+        assert_eq!(ty, "T", "{name}: {n} is a `{ty}` symbol, expected a global function in .text (`T`)");
+    }
+    assert_eq!(fmi2.len(), REQUIRED.len(), "{name}: some fmi2 symbol is defined more than once: {fmi2:?}");
+}
+
+#[test]
+fn damper_exports_exactly_the_fmi2_cs_functions() {
+    check_symbols("mr_damper");
+}
+
+#[test]
+fn quarter_car_exports_exactly_the_fmi2_cs_functions() {
+    check_symbols("quarter_car");
+}
+
+fn check_layout(name: &str) {
+    let ex = extract(&fmu(name));
+    let md = &ex.model_description;
+    assert_eq!(xml_attr(md, "fmiModelDescription", "fmiVersion").as_deref(), Some("2.0"), "{name}: fmiVersion");
+    let id = xml_attr(md, "CoSimulation", "modelIdentifier").unwrap_or_else(|| panic!("{name}: no <CoSimulation modelIdentifier>"));
+    assert_eq!(id, name, "{name}: modelIdentifier");
+    assert!(!md.contains("<ModelExchange"), "{name}: declares <ModelExchange> but the binary implements Co-Simulation only");
+    let so_entry = format!("binaries/linux64/{id}.so");
+    let mut has_md = false;
+    let mut has_so = false;
+    for e in &ex.entries {
+        match e.as_str() {
+            "modelDescription.xml" => has_md = true,
+            s if s == so_entry => has_so = true,
+            "binaries/" | "binaries/linux64/" => {}
+            s if s.starts_with("documentation/") => {}
+            other => panic!("{name}: unexpected archive entry `{other}` (layout: modelDescription.xml, {so_entry}, documentation/)"),
+        }
+    }
+    assert!(has_md, "{name}: no modelDescription.xml at the archive root; entries: {:?}", ex.entries);
+    assert!(has_so, "{name}: no {so_entry}; entries: {:?}", ex.entries);
+    let mut uniq = ex.entries.clone();
+    uniq.sort();
+    uniq.dedup();
+    assert_eq!(uniq.len(), ex.entries.len(), "{name}: duplicate archive entries: {:?}", ex.entries);
+    // The library is an ELF shared object for x86-64.
+    let bytes = std::fs::read(ex.shared_library(&id)).unwrap();
+    assert_eq!(&bytes[..4], b"\x7fELF", "{name}: {so_entry} is not an ELF file");
+    assert_eq!(bytes[4], 2, "{name}: {so_entry} is not 64-bit ELF");
+    assert_eq!(u16::from_le_bytes([bytes[16], bytes[17]]), 3, "{name}: {so_entry} is not a shared object (ET_DYN)");
+    assert_eq!(u16::from_le_bytes([bytes[18], bytes[19]]), 62, "{name}: {so_entry} is not x86-64");
+}
+
+#[test]
+fn damper_archive_layout() {
+    check_layout("mr_damper");
+}
+
+#[test]
+fn quarter_car_archive_layout() {
+    check_layout("quarter_car");
+}
+
+fn check_needed(name: &str) {
+    let ex = extract(&fmu(name));
+    let so = ex.shared_library(name);
+    let out = Command::new("readelf").arg("-d").arg(&so).output().unwrap_or_else(|e| panic!("cannot run readelf: {e}"));
+    assert!(out.status.success(), "readelf -d failed");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let needed: Vec<String> = text
+        .lines()
+        .filter(|l| l.contains("(NEEDED)"))
+        .filter_map(|l| l.split('[').nth(1).and_then(|s| s.split(']').next()).map(str::to_string))
+        .collect();
+    assert!(!needed.is_empty(), "{name}: no NEEDED entries parsed from:\n{text}");
+    for n in &needed {
+        assert!(ALLOWED_NEEDED.contains(&n.as_str()), "{name}: the shared library needs `{n}`, not part of the C runtime (NEEDED: {needed:?})");
+    }
+    // No RPATH/RUNPATH pointing into the build machine.
+    assert!(!text.contains("(RPATH)") && !text.contains("(RUNPATH)"), "{name}: the shared library has an RPATH/RUNPATH:\n{text}");
+}
+
+#[test]
+fn damper_needs_only_the_c_runtime() {
+    check_needed("mr_damper");
+}
+
+#[test]
+fn quarter_car_needs_only_the_c_runtime() {
+    check_needed("quarter_car");
+}
