@@ -9,7 +9,7 @@ as are all other parameters of both FMUs), and reports for every voltage:
 * **peak body displacement** ``max_t |z_b(t)|`` [mm] over the run;
 * **reduction vs 0 V** ``100 (peak(0 V) - peak(u)) / peak(0 V)`` [%];
 * **settling time** ``t_s`` [s]: time from the bump's leading edge ``t = bump_start`` until
-  ``|z_b|`` enters the band ``|z_b| <= 2 % of that run's peak`` and stays in it up to the
+  ``|z_b|`` enters the band ``|z_b| <= 5 % of that run's peak`` and stays in it up to the
   end of the run; i.e. ``t_s = t_last - bump_start``, ``t_last`` being the first
   communication point after the last one with ``|z_b| > 0.02 peak``.  The run counts as
   settled only if it then stays in the band for at least ``--settle-hold`` seconds (default
@@ -54,10 +54,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import cosim  # noqa: E402
 
-SETTLING_BAND = 0.02  # fraction of the peak
-#: default stop time [s]: the car FMU's DefaultExperiment (6 s) is too short to see the
-#: response settle into the 2 % band
-DEFAULT_STOP = 15.0
+SETTLING_BAND = 0.05  # fraction of the peak (the definition of docs/parameters.md)
 #: the F - v_rel plot shows the bump and this many seconds after its trailing edge
 HYSTERESIS_AFTER = 1.5
 
@@ -219,12 +216,11 @@ def parse_voltages(values) -> list[float]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         description="Co-simulate the paper's 5 cm square bump at constant coil voltages.",
-        epilog="Settling time: from the bump's leading edge until |z_b| stays within 2 % of "
+        epilog="Settling time: from the bump's leading edge until |z_b| stays within 5 % of "
                "the run's peak until the end of the run (for at least --settle-hold s).")
     ap.add_argument("--step", type=float, default=1e-3, help="communication step [s] (1e-3)")
-    ap.add_argument("--stop-time", type=float, default=DEFAULT_STOP,
-                    help=f"stop time [s] (default {DEFAULT_STOP:g}: long enough to observe "
-                         "the 2 %% settling)")
+    ap.add_argument("--stop-time", type=float, default=None,
+                    help="stop time [s] (default: the quarter-car FMU's DefaultExperiment)")
     ap.add_argument("--settle-hold", type=float, default=1.0,
                     help="minimum time [s] |z_b| must stay in the band before the end of the "
                          "run to count as settled (default 1)")
@@ -243,6 +239,10 @@ def main(argv=None) -> int:
             return 1
     voltages = parse_voltages(args.voltages)
     stop = args.stop_time
+    if stop is None:
+        from fmpy import read_model_description
+        stop = read_model_description(str(args.car_fmu)).defaultExperiment.stopTime
+        stop = float(stop)
     car_defaults = cosim.parameter_defaults(args.car_fmu)
     bump = {k: float(car_defaults[k]) for k in ("bump_height", "bump_start", "bump_width")}
     args.out.mkdir(parents=True, exist_ok=True)

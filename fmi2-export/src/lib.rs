@@ -28,6 +28,20 @@ pub mod values;
 pub use model::Model;
 pub use model_description;
 
+/// What this runtime implements, declared identically by every FMU built on it (the capability
+/// flags must say exactly what is implemented, and that is decided here, not per model).
+pub const CO_SIMULATION_CAPABILITIES: model_description::CoSimulationCapabilities = model_description::CoSimulationCapabilities {
+    can_handle_variable_communication_step_size: true,
+    can_interpolate_inputs: false,
+    max_output_derivative_order: 0,
+    can_get_and_set_fmu_state: true,
+    can_serialize_fmu_state: true,
+    provides_directional_derivative: false,
+    can_be_instantiated_only_once_per_process: false,
+    needs_execution_tool: false,
+    can_not_use_memory_management_functions: true,
+};
+
 /// The GUID of model `M`, derived from its generated model description.
 pub fn guid_of<M: Model>() -> Result<String, String> {
     model_description::guid(M::info(), M::variables()).map_err(|e| e.to_string())

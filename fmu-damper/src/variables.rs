@@ -7,7 +7,7 @@
 use crate::dahl;
 use crate::model::MrDamper;
 use fmi2_export::logging::LOG_CATEGORIES;
-use model_description::{CoSimulationCapabilities, DefaultExperiment, ModelInfo, Range, Variable};
+use model_description::{DefaultExperiment, ModelInfo, Range, Variable};
 
 pub static INFO: ModelInfo = ModelInfo {
     model_name: "MR damper (viscous Dahl model)",
@@ -23,21 +23,14 @@ pub static INFO: ModelInfo = ModelInfo {
     log_categories: LOG_CATEGORIES,
     // The paper's bench: three cycles of the 1 Hz piston motion.
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 3.0, tolerance: 1e-6, step_size: 1e-3 },
-    co_simulation: CoSimulationCapabilities {
-        can_handle_variable_communication_step_size: true,
-        can_interpolate_inputs: false,
-        max_output_derivative_order: 0,
-        can_get_and_set_fmu_state: true,
-        can_serialize_fmu_state: true,
-        provides_directional_derivative: false,
-        can_be_instantiated_only_once_per_process: false,
-        needs_execution_tool: false,
-        can_not_use_memory_management_functions: true,
-    },
+    co_simulation: fmi2_export::CO_SIMULATION_CAPABILITIES,
 };
 
-/// Default Dahl parameters (SI). Documented in `docs/parameters.md`.
-pub const DEFAULT: dahl::DahlParameters = dahl::DahlParameters { k_d: 500.0, k_wa: 800.0, k_wb: 800.0, rho: 10.0 };
+/// Default Dahl parameters (SI): the paper's printed set `k_d = 5, k_wa = 80, k_wb = 80, rho = 10`
+/// read in the unit system N, cm, s (k_d in N.s/cm, rho in 1/cm), the only reading that gives
+/// the loop shape the paper describes and its peak-displacement trend. Evidence and what it does
+/// not reproduce: `docs/parameters.md` (also inside the FMU, `documentation/parameters.md`).
+pub const DEFAULT: dahl::DahlParameters = dahl::DahlParameters { k_d: 500.0, k_wa: 80.0, k_wb: 80.0, rho: 1000.0 };
 
 pub static VARIABLES: &[Variable<MrDamper>] = &[
     Variable::input("v_rel", "m/s", 0.0, "Piston velocity v_b - v_w, extension positive", |m| m.v_rel, |m, x| m.v_rel = x),

@@ -4,7 +4,7 @@
 use crate::model::QuarterCar;
 use crate::road::RoadKind;
 use fmi2_export::logging::LOG_CATEGORIES;
-use model_description::{CoSimulationCapabilities, DefaultExperiment, ModelInfo, Range, Variable};
+use model_description::{DefaultExperiment, ModelInfo, Range, Variable};
 
 pub static INFO: ModelInfo = ModelInfo {
     model_name: "Quarter car (body, wheel, spring, tyre, road)",
@@ -19,18 +19,8 @@ pub static INFO: ModelInfo = ModelInfo {
     copyright: "mr-damper-fmu developers",
     license: "MIT OR Apache-2.0",
     log_categories: LOG_CATEGORIES,
-    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: 1e-6, step_size: 1e-3 },
-    co_simulation: CoSimulationCapabilities {
-        can_handle_variable_communication_step_size: true,
-        can_interpolate_inputs: false,
-        max_output_derivative_order: 0,
-        can_get_and_set_fmu_state: true,
-        can_serialize_fmu_state: true,
-        provides_directional_derivative: false,
-        can_be_instantiated_only_once_per_process: false,
-        needs_execution_tool: false,
-        can_not_use_memory_management_functions: true,
-    },
+    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: 1e-6, step_size: 1e-3 },
+    co_simulation: fmi2_export::CO_SIMULATION_CAPABILITIES,
 };
 
 pub static VARIABLES: &[Variable<QuarterCar>] = &[
@@ -61,6 +51,6 @@ pub static VARIABLES: &[Variable<QuarterCar>] = &[
     ),
     Variable::parameter("bump_height", "m", 0.05, Range::ANY, "Height of the square bump and the step, amplitude of the sine road", |m| m.road.height, |m, x| m.road.height = x),
     Variable::parameter("bump_start", "s", 0.5, Range::ANY, "Time at which the bump, the step or the sine starts", |m| m.road.start, |m, x| m.road.start = x),
-    Variable::parameter("bump_width", "s", 0.5, Range::POSITIVE, "Duration of the square bump (> 0)", |m| m.road.width, |m, x| m.road.width = x),
+    Variable::parameter("bump_width", "s", 2.0, Range::POSITIVE, "Duration of the square bump (> 0)", |m| m.road.width, |m, x| m.road.width = x),
     Variable::parameter("road_frequency", "Hz", 1.0, Range::POSITIVE, "Frequency of the sine road (> 0)", |m| m.road.frequency, |m, x| m.road.frequency = x),
 ];
