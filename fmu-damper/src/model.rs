@@ -72,3 +72,38 @@ impl Model for MrDamper {
         dx[..2].copy_from_slice(&d);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi2_export::instance::model_with_start_values;
+
+    #[test]
+    fn the_table_is_valid_and_its_starts_are_the_defaults() {
+        model_description::check_table(&INFO, VARIABLES).expect("table");
+        let m = model_with_start_values::<MrDamper>();
+        assert_eq!(m.params, crate::variables::DEFAULT);
+        assert_eq!((m.r_coil, m.w_start, m.v_rel, m.u), (1.0, 0.0, 0.0, 0.0));
+    }
+
+    /// The Model-Exchange view (derivatives) is consistent with the Co-Simulation step:
+    /// a tiny step changes the states by derivatives * h to first order (tolerance 1e-6 relative).
+    #[test]
+    fn derivatives_agree_with_a_small_step() {
+        let mut m = model_with_start_values::<MrDamper>();
+        m.w_start = 0.3;
+        m.initialize(0.0);
+        m.v_rel = 0.2;
+        m.u = 1.5;
+        let (mut x0, mut dx, mut x1) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        m.states(&mut x0);
+        m.derivatives(&mut dx);
+        let h = 1e-9;
+        m.do_step(0.0, h).unwrap();
+        m.states(&mut x1);
+        for i in 0..2 {
+            let fd = (x1[i] - x0[i]) / h;
+            assert!((fd - dx[i]).abs() <= 1e-6 * dx[i].abs().max(1.0), "state {i}: {fd} vs {}", dx[i]);
+        }
+    }
+}

@@ -76,3 +76,41 @@ impl Model for QuarterCar {
         dx[..4].copy_from_slice(&d);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi2_export::instance::model_with_start_values;
+
+    #[test]
+    fn the_table_is_valid_and_its_starts_are_the_papers_car() {
+        model_description::check_table(&INFO, VARIABLES).expect("table");
+        let m = model_with_start_values::<QuarterCar>();
+        assert_eq!(m.params, CarParameters::PAPER);
+        assert_eq!(m.road.kind, RoadKind::SquareBump);
+        assert_eq!(m.road.height, 0.05);
+    }
+
+    /// The Model-Exchange view (derivatives) is consistent with the Co-Simulation step
+    /// (first order, tolerance 1e-5 relative to the largest derivative).
+    #[test]
+    fn derivatives_agree_with_a_small_step() {
+        let mut m = model_with_start_values::<QuarterCar>();
+        m.initialize(0.0);
+        m.x = [0.01, -0.2, 0.003, 0.5];
+        m.f_d = 120.0;
+        m.road.kind = RoadKind::External;
+        m.z_r_external = 0.02;
+        let (mut x0, mut dx, mut x1) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        m.states(&mut x0);
+        m.derivatives(&mut dx);
+        let h = 1e-7;
+        m.do_step(0.0, h).unwrap();
+        m.states(&mut x1);
+        let scale = dx.iter().fold(0.0f64, |a, d| a.max(d.abs()));
+        for i in 0..4 {
+            let fd = (x1[i] - x0[i]) / h;
+            assert!((fd - dx[i]).abs() <= 1e-5 * scale, "state {i}: {fd} vs {}", dx[i]);
+        }
+    }
+}

@@ -231,13 +231,14 @@ pub fn package_cli<M>(
     info: &ModelInfo,
     vars: &[Variable<M>],
     library_file_name: &str,
+    extra: &[(String, Vec<u8>)],
     args: &PackageArgs,
 ) -> Result<Vec<PathBuf>, DescriptionError> {
     let library = match &args.library {
         Some(path) => path.clone(),
         None => find_library_next_to_exe(library_file_name)?,
     };
-    let fmu = write_fmu(info, vars, &library, &[], &args.out)?;
+    let fmu = write_fmu(info, vars, &library, extra, &args.out)?;
     let xml = render_xml(info, vars, &guid(info, vars)?)?;
     let xml_path = args
         .out
@@ -249,13 +250,16 @@ pub fn package_cli<M>(
 
 /// `main` of a packaging binary: `--out DIR` (default `dist`), `--lib FILE`. Prints what it
 /// wrote; on any error prints it and exits with status 1.
-pub fn package_main<M>(info: &ModelInfo, vars: &[Variable<M>], library_file_name: &str) {
+///
+/// `extra`: further archive entries (path inside the archive, bytes), e.g. documentation.
+pub fn package_main<M>(info: &ModelInfo, vars: &[Variable<M>], library_file_name: &str, extra: &[(&str, &[u8])]) {
+    let extra: Vec<(String, Vec<u8>)> = extra.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
     let result = parse_args(std::env::args().skip(1)).and_then(|args| {
         if args.help {
             println!("{USAGE}");
             return Ok(Vec::new());
         }
-        package_cli(info, vars, library_file_name, &args)
+        package_cli(info, vars, library_file_name, &extra, &args)
     });
     match result {
         Ok(paths) => {

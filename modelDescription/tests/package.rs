@@ -212,7 +212,7 @@ fn package_cli_writes_fmu_and_unzipped_xml() {
         library: Some(lib),
         help: false,
     };
-    let written = package_cli(&INFO, &table(), "libdummy_model.so", &args).unwrap();
+    let written = package_cli(&INFO, &table(), "libdummy_model.so", &[], &args).unwrap();
     let xml_path = dir
         .join("dist")
         .join("dummy_model")
@@ -235,7 +235,7 @@ fn package_cli_reports_a_missing_library_clearly() {
         library: None,
         help: false,
     };
-    let err = package_cli(&INFO, &table(), "libdoes_not_exist_anywhere.so", &args).unwrap_err();
+    let err = package_cli(&INFO, &table(), "libdoes_not_exist_anywhere.so", &[], &args).unwrap_err();
     let message = err.to_string();
     assert!(
         message.contains("libdoes_not_exist_anywhere.so") && message.contains("not found"),

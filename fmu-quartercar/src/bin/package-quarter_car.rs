@@ -1,5 +1,11 @@
 //! Writes `dist/quarter_car.fmu` (and the unzipped `modelDescription.xml`) from the variable
 //! table and the shared library built next to this binary.
 fn main() {
-    model_description::package::package_main(&quarter_car::variables::INFO, quarter_car::variables::VARIABLES, "libquarter_car.so");
+    model_description::package::package_main(&quarter_car::variables::INFO, quarter_car::variables::VARIABLES, "libquarter_car.so",
+        &[
+            ("documentation/contract.md", include_bytes!("../../../docs/contract.md")),
+            ("documentation/parameters.md", include_bytes!("../../../docs/parameters.md")),
+            ("documentation/design.md", include_bytes!("../../../docs/design.md")),
+        ],
+    );
 }
