@@ -20,6 +20,34 @@
 
 use serde::{Deserialize, Serialize};
 
+/// How the coil voltage enters eq. (1). The paper's law is linear in `u`, so a negative voltage
+/// lowers the hysteresis force below its 0 V level (and below zero for `u < -k_wa/k_wb`); a real
+/// MR fluid responds to the magnitude of the magnetic field, whatever its direction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum VoltageLaw {
+    /// `k_wa + k_wb*u`: eq. (1) as printed (the default).
+    Linear = 0,
+    /// `k_wa + k_wb*|u|`: the field magnitude (coil current direction does not matter).
+    Magnitude = 1,
+}
+
+impl VoltageLaw {
+    pub fn from_code(code: i32) -> Option<VoltageLaw> {
+        match code {
+            0 => Some(VoltageLaw::Linear),
+            1 => Some(VoltageLaw::Magnitude),
+            _ => None,
+        }
+    }
+    /// The voltage that enters eq. (1) under this law.
+    pub fn effective(self, u: f64) -> f64 {
+        match self {
+            VoltageLaw::Linear => u,
+            VoltageLaw::Magnitude => u.abs(),
+        }
+    }
+}
+
 /// Parameters of the viscous Dahl model, eq. (1)-(2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DahlParameters {

@@ -1,6 +1,6 @@
 //! The damper's state and its [`Model`] implementation: a thin layer over [`crate::dahl`].
 
-use crate::dahl::{self, DahlParameters};
+use crate::dahl::{self, DahlParameters, VoltageLaw};
 use crate::variables::{INFO, VARIABLES};
 use fmi2_export::Model;
 use model_description::{ModelInfo, Variable};
@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MrDamper {
     pub params: DahlParameters,
+    pub voltage_law: VoltageLaw,
     pub r_coil: f64,
     pub w_start: f64,
     // inputs
@@ -21,8 +22,12 @@ pub struct MrDamper {
 }
 
 impl MrDamper {
+    /// The voltage that enters eq. (1), per [`VoltageLaw`].
+    pub fn effective_voltage(&self) -> f64 {
+        self.voltage_law.effective(self.u)
+    }
     pub fn force(&self) -> f64 {
-        dahl::force(&self.params, self.v_rel, self.u, self.w)
+        dahl::force(&self.params, self.v_rel, self.effective_voltage(), self.w)
     }
     pub fn coil_power(&self) -> f64 {
         self.u * self.u / self.r_coil
@@ -39,6 +44,7 @@ impl Model for MrDamper {
     fn blank() -> Self {
         MrDamper {
             params: DahlParameters { k_d: 0.0, k_wa: 0.0, k_wb: 0.0, rho: 0.0 },
+            voltage_law: VoltageLaw::Linear,
             r_coil: 1.0,
             w_start: 0.0,
             v_rel: 0.0,
@@ -52,7 +58,7 @@ impl Model for MrDamper {
         self.energy = 0.0;
     }
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
-        let s = dahl::step_exact(&self.params, self.v_rel, self.u, self.w, h);
+        let s = dahl::step_exact(&self.params, self.v_rel, self.effective_voltage(), self.w, h);
         if !(s.w.is_finite() && s.energy.is_finite()) {
             return Err(format!("non-finite result w = {}, energy = {} (v_rel = {}, u = {})", s.w, s.energy, self.v_rel, self.u));
         }
@@ -68,7 +74,7 @@ impl Model for MrDamper {
         x[1] = self.energy;
     }
     fn derivatives(&self, dx: &mut [f64]) {
-        let d = dahl::derivatives(&self.params, self.v_rel, self.u, self.w);
+        let d = dahl::derivatives(&self.params, self.v_rel, self.effective_voltage(), self.w);
         dx[..2].copy_from_slice(&d);
     }
 }
@@ -84,6 +90,21 @@ mod tests {
         let m = model_with_start_values::<MrDamper>();
         assert_eq!(m.params, crate::variables::DEFAULT);
         assert_eq!((m.r_coil, m.w_start, m.v_rel, m.u), (1.0, 0.0, 0.0, 0.0));
+        assert_eq!(m.voltage_law, VoltageLaw::Linear);
+    }
+
+    /// Linear law: -1 V lowers the hysteresis force below the 0 V level; magnitude law: -1 V
+    /// acts as +1 V. Exact values from eq. (1) (tolerance 1e-12 N).
+    #[test]
+    fn voltage_law_sets_how_a_negative_voltage_acts() {
+        let mut m = model_with_start_values::<MrDamper>();
+        m.w = 1.0;
+        m.v_rel = 0.1;
+        m.u = -1.0;
+        let p = m.params;
+        assert!((m.force() - (p.k_d * 0.1 + p.k_wa - p.k_wb)).abs() < 1e-12);
+        m.voltage_law = VoltageLaw::Magnitude;
+        assert!((m.force() - (p.k_d * 0.1 + p.k_wa + p.k_wb)).abs() < 1e-12);
     }
 
     /// The Model-Exchange view (derivatives) is consistent with the Co-Simulation step:

@@ -32,6 +32,7 @@ pub static INFO: ModelInfo = ModelInfo {
 /// not reproduce: `docs/parameters.md` (also inside the FMU, `documentation/parameters.md`).
 pub const DEFAULT: dahl::DahlParameters = dahl::DahlParameters { k_d: 500.0, k_wa: 80.0, k_wb: 80.0, rho: 1000.0 };
 
+/// Rows are only ever appended, so value references stay stable across versions.
 pub static VARIABLES: &[Variable<MrDamper>] = &[
     Variable::input("v_rel", "m/s", 0.0, "Piston velocity v_b - v_w, extension positive", |m| m.v_rel, |m, x| m.v_rel = x),
     Variable::input("u", "V", 0.0, "Coil control voltage", |m| m.u, |m, x| m.u = x),
@@ -51,4 +52,14 @@ pub static VARIABLES: &[Variable<MrDamper>] = &[
     Variable::parameter("rho", "1/m", DEFAULT.rho, Range::NON_NEGATIVE, "Hysteresis shape: dw/dt = rho*(v - |v|*w); 1/rho is the stroke over which w saturates (>= 0)", |m| m.params.rho, |m, x| m.params.rho = x),
     Variable::parameter("R_coil", "Ohm", 1.0, Range::POSITIVE, "Coil resistance (> 0); the paper measures 1 Ohm at 29 degC", |m| m.r_coil, |m, x| m.r_coil = x),
     Variable::parameter("w_start", "1", 0.0, Range::closed(-1.0, 1.0), "Hysteresis variable w at the start time (-1 <= w_start <= 1)", |m| m.w_start, |m, x| m.w_start = x),
+    Variable::integer_parameter(
+        "voltage_law",
+        0,
+        0,
+        1,
+        "How u enters eq. (1): 0 = k_wa + k_wb*u as printed in the paper (a negative u lowers the force below the 0 V level), \
+         1 = k_wa + k_wb*|u| (the MR fluid responds to the field magnitude)",
+        |m| m.voltage_law as i32,
+        |m, i| m.voltage_law = dahl::VoltageLaw::from_code(i).unwrap_or(dahl::VoltageLaw::Linear),
+    ),
 ];

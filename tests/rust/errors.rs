@@ -172,7 +172,7 @@ fn wrong_base_types_are_rejected() {
     let c = ready(car_fmu(), "types-c");
     let (s, _) = c.get_real(&[car::ROAD]);
     c.log.expect_error(s, "fmi2GetReal(road)", &["fmi2GetReal", "road"]);
-    assert_eq!(c.integer(car::ROAD), car::ROAD_BUMP, "road default");
+    assert_eq!(c.integer(car::ROAD) as f64, car_fmu().start("road"), "road start value");
     still_usable(&c);
 }
 
@@ -196,7 +196,7 @@ fn non_finite_inputs_are_rejected() {
     i.log.expect_ok(i.enter_init(), "enter");
     let s = i.set_real(&[damper::K_D], &[f64::NAN]);
     i.log.expect_error(s, "fmi2SetReal(k_d = NaN)", &["fmi2SetReal", "k_d", "NaN"]);
-    assert_eq!(i.real(damper::K_D), damper::DEFAULT_K_D);
+    assert_eq!(i.real(damper::K_D), damper_fmu().start("k_d"));
 }
 
 // --- parameter ranges -----------------------------------------------------------------------
@@ -270,10 +270,11 @@ fn quarter_car_parameters_out_of_range_are_rejected() {
     let i = Inst::new(car_fmu(), "road-range");
     i.log.expect_ok(i.setup(0.0, None), "setup");
     i.log.expect_ok(i.enter_init(), "enter");
+    let road0 = i.integer(car::ROAD);
     for bad in [7, 4, -1, i32::MAX] {
         let s = i.set_integer(&[car::ROAD], &[bad]);
         i.log.expect_error(s, &format!("fmi2SetInteger(road = {bad})"), &["fmi2SetInteger", "road", &bad.to_string()]);
-        assert_eq!(i.integer(car::ROAD), car::ROAD_BUMP, "road changed by a rejected value {bad}");
+        assert_eq!(i.integer(car::ROAD), road0, "road changed by a rejected value {bad}");
     }
     for good in [0, 1, 2, 3] {
         i.log.expect_ok(i.set_integer(&[car::ROAD], &[good]), &format!("road = {good}"));
@@ -290,7 +291,9 @@ fn a_rejected_multi_set_changes_nothing() {
     i.log.expect_ok(i.enter_init(), "enter");
     let s = i.set_real(&[damper::K_D, damper::RHO, damper::W_START], &[100.0, -1.0, 0.5]);
     i.log.expect_error(s, "fmi2SetReal([k_d = 100, rho = -1, w_start = 0.5])", &["fmi2SetReal", "rho", "-1"]);
-    assert_eq!(i.reals(&[damper::K_D, damper::RHO, damper::W_START, damper::W]), vec![damper::DEFAULT_K_D, damper::DEFAULT_RHO, 0.0, 0.0]);
+    let f = damper_fmu();
+    let w0 = f.start("w_start");
+    assert_eq!(i.reals(&[damper::K_D, damper::RHO, damper::W_START, damper::W]), vec![f.start("k_d"), f.start("rho"), w0, w0]);
 }
 
 // --- what may be set when -------------------------------------------------------------------
@@ -329,10 +332,11 @@ fn fixed_parameters_after_init(check_value: bool) {
             assert_eq!(i.real(vr), before, "{}: fixed parameter `{name}` changed after initialization", fmu.name);
         }
         if fmu.name == "quarter_car" {
+            let road0 = i.integer(car::ROAD);
             let s = i.set_integer(&[car::ROAD], &[2]);
             let needles: &[&str] = if check_value { &["fmi2SetInteger", "road", "2"] } else { &["fmi2SetInteger", "road"] };
             i.log.expect_error(s, "fmi2SetInteger(road = 2) after initialization", needles);
-            assert_eq!(i.integer(car::ROAD), car::ROAD_BUMP);
+            assert_eq!(i.integer(car::ROAD), road0);
         }
         // Inputs can still be set.
         let input = if fmu.name == "mr_damper" { damper::V_REL } else { car::F_D };

@@ -68,9 +68,10 @@ fn damper_full_lifecycle() {
     // After reset the start values are back (read in Initialization Mode).
     Common::setup_experiment(&mut inst, None, 0.0, None).unwrap();
     Common::enter_initialization_mode(&mut inst).unwrap();
-    assert_eq!(real(&mut inst, damper::K_D), damper::DEFAULT_K_D, "k_d after fmi2Reset");
-    assert_eq!(real(&mut inst, damper::R_COIL), 1.0, "R_coil after fmi2Reset");
-    assert_eq!(real(&mut inst, damper::W), 0.0, "w after fmi2Reset");
+    for (vr, var) in [(damper::K_D, "k_d"), (damper::R_COIL, "R_coil"), (damper::W_START, "w_start")] {
+        assert_eq!(real(&mut inst, vr), importer::start_value("mr_damper", var), "`{var}` after fmi2Reset is not its start value");
+    }
+    assert_eq!(real(&mut inst, damper::W), importer::start_value("mr_damper", "w_start"), "w after fmi2Reset");
     Common::reset(&mut inst).expect("fmi2Reset from Initialization Mode");
     init_damper(&mut inst, &params);
     let second = run_damper(&mut inst, 1.5);
@@ -107,7 +108,16 @@ fn run_car(inst: &mut InstanceCS, f_d: impl Fn(f64) -> f64) -> Vec<f64> {
 fn quarter_car_full_lifecycle() {
     let (mut inst, name) = instantiate("quarter_car", "lifecycle-car");
     // Passive suspension, default square bump (0.05 m from 0.5 s to 1.0 s).
-    let params = [(car::C_S, 1500.0), (car::BUMP_START, 0.5), (car::BUMP_WIDTH, 0.5), (car::BUMP_HEIGHT, 0.05)];
+    let params = [
+        (car::M_B, 342.0),
+        (car::M_W, 38.0),
+        (car::K, 12500.0),
+        (car::K_T, 76000.0),
+        (car::C_S, 1500.0),
+        (car::BUMP_START, 0.5),
+        (car::BUMP_WIDTH, 0.5),
+        (car::BUMP_HEIGHT, 0.05),
+    ];
     init_car(&mut inst, &params, car::ROAD_BUMP);
     for vr in car::STATES {
         assert_eq!(real(&mut inst, *vr), 0.0, "state {vr} at the start (static equilibrium)");
@@ -321,4 +331,40 @@ fn debug_logging_through_the_fmi_crate() {
     Common::enter_initialization_mode(&mut inst).unwrap();
     Common::exit_initialization_mode(&mut inst).unwrap();
     assert_eq!(logcap::messages_for(&name).len(), n, "messages logged with debug logging off");
+}
+
+/// Every parameter and input reads its declared start value (modelDescription.xml) after
+/// fmi2Instantiate and again after fmi2Reset, whatever was set before the reset.
+#[test]
+fn start_values_after_instantiate_and_after_reset() {
+    for (name, table) in [("mr_damper", damper::ALL), ("quarter_car", car::ALL)] {
+        let settable: Vec<(&str, u32)> = table.iter().filter(|(_, _, c)| *c != "output").map(|(n, vr, _)| (*n, *vr)).collect();
+        let (mut inst, _) = instantiate(name, "start-values");
+        for round in 0..2 {
+            Common::setup_experiment(&mut inst, None, 0.0, None).unwrap();
+            Common::enter_initialization_mode(&mut inst).unwrap();
+            for &(var, vr) in &settable {
+                let start = importer::start_value(name, var);
+                let got = if var == "road" {
+                    let mut v = [0];
+                    Common::get_integer(&mut inst, &[vr], &mut v).unwrap();
+                    v[0] as f64
+                } else {
+                    real(&mut inst, vr)
+                };
+                assert_eq!(got, start, "{name}: `{var}` = {got}, its start value is {start} (round {round}: {})", if round == 0 { "after fmi2Instantiate" } else { "after fmi2Reset" });
+                // Move it away from the start value (valid for every range of the tables).
+                if var == "road" {
+                    Common::set_integer(&mut inst, &[vr], &[if got == 0.0 { 2 } else { 0 }]).unwrap();
+                } else if var == "w_start" {
+                    set(&mut inst, &[vr], &[if got == 0.5 { -0.5 } else { 0.5 }]);
+                } else {
+                    set(&mut inst, &[vr], &[got * 1.5 + 0.25]);
+                }
+            }
+            Common::exit_initialization_mode(&mut inst).unwrap();
+            inst.do_step(0.0, 1e-3, true).unwrap();
+            Common::reset(&mut inst).unwrap();
+        }
+    }
 }

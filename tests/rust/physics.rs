@@ -228,7 +228,7 @@ fn quarter_car_matches_an_independent_integration_of_the_contract_equations() {
 #[test]
 fn quarter_car_feed_through_and_sign_conventions() {
     let i = car_inst("car-feedthrough");
-    init_car(&i, car::ROAD_EXTERNAL, &[]);
+    init_car(&i, car::ROAD_EXTERNAL, &[(car::M_B, 342.0), (car::K_T, 76000.0), (car::C_S, 0.0)]);
     // At rest, F_d > 0 (resisting extension) pushes the body down: a_b = -F_d / m_b at once.
     i.set(&[car::F_D], &[342.0]);
     assert_rel(i.real(car::A_B), -1.0, 1e-12, "a_b = -F_d/m_b before any step");
@@ -247,13 +247,16 @@ fn quarter_car_feed_through_and_sign_conventions() {
 }
 
 /// Damper and car coupled as `docs/contract.md` prescribes (car v_rel -> damper v_rel, damper F
-/// -> car F_d): energy flows into the damper and the body settles after the bump.
+/// -> car F_d): energy flows into the damper and the body settles after the bump (0.5 s to
+/// 1.0 s): 2.5 s later below 20 % of its peak (damping ratio of the viscous part alone ~0.24).
 #[test]
 fn damper_and_car_coupled() {
     let d = damper_inst("coupled-damper");
     let c = car_inst("coupled-car");
-    d.init(0.0, None);
-    c.init(0.0, None);
+    d.init_with(0.0, None, |d| {
+        d.set(&[damper::K_D, damper::K_WA, damper::K_WB, damper::RHO], &[1000.0, 800.0, 800.0, 10.0]);
+    });
+    init_car(&c, car::ROAD_BUMP, &[(car::BUMP_START, 0.5), (car::BUMP_WIDTH, 0.5), (car::BUMP_HEIGHT, 0.05)]);
     let h = 1e-3;
     let mut z_b_max: f64 = 0.0;
     let mut late_max: f64 = 0.0;
@@ -277,7 +280,19 @@ fn damper_and_car_coupled() {
     assert!(late_max < 0.2 * z_b_max, "the body has not settled 2.5 s after the bump: {late_max} m vs peak {z_b_max} m");
 }
 
-/// Mechanical energy of the default car with the road at 0.
+/// Car parameters of the energy test (the contract's values), set explicitly.
+const ENERGY_CAR: [(u32, f64); 8] = [
+    (car::M_B, 342.0),
+    (car::M_W, 38.0),
+    (car::K, 12500.0),
+    (car::K_T, 76000.0),
+    (car::C_S, 0.0),
+    (car::BUMP_START, 0.5),
+    (car::BUMP_WIDTH, 0.5),
+    (car::BUMP_HEIGHT, 0.05),
+];
+
+/// Mechanical energy of the ENERGY_CAR with the road at 0.
 fn car_energy(i: &Inst) -> f64 {
     let [z_b, v_b, z_w, v_w] = i.reals(&[car::Z_B, car::V_B, car::Z_W, car::V_W])[..] else { unreachable!() };
     assert_eq!(i.real(car::Z_R_USED), 0.0);
@@ -291,7 +306,7 @@ fn car_energy(i: &Inst) -> f64 {
 fn undamped_quarter_car_conserves_energy_over_long_horizons() {
     let after_bump = |label: &str| {
         let i = car_inst(label);
-        init_car(&i, car::ROAD_BUMP, &[]);
+        init_car(&i, car::ROAD_BUMP, &ENERGY_CAR);
         for k in 0..1500 {
             i.step(k as f64 * 1e-3, 1e-3);
         }
@@ -342,7 +357,7 @@ fn quarter_car_bump_edges_are_robust_to_master_clock_rounding() {
 fn quarter_car_with_a_nonzero_start_time() {
     let i = car_inst("start-time");
     i.init_with(2.0, Some(3.0), |i| {
-        i.set(&[car::BUMP_START, car::BUMP_WIDTH], &[2.2, 0.5]);
+        i.set(&[car::BUMP_START, car::BUMP_WIDTH, car::BUMP_HEIGHT], &[2.2, 0.5, 0.05]);
     });
     assert_eq!(i.time(), 2.0);
     let h = 1e-3;
@@ -362,7 +377,7 @@ fn quarter_car_with_a_nonzero_start_time() {
     // Same run as one starting at 0 with the bump at 0.2 s, shifted by 2 s (exact propagator:
     // only rounding of the shifted times differs).
     let j = car_inst("start-time-0");
-    j.init_with(0.0, Some(1.0), |j| j.set(&[car::BUMP_START, car::BUMP_WIDTH], &[0.2, 0.5]));
+    j.init_with(0.0, Some(1.0), |j| j.set(&[car::BUMP_START, car::BUMP_WIDTH, car::BUMP_HEIGHT], &[0.2, 0.5, 0.05]));
     for k in 0..1000 {
         j.step(k as f64 * h, h);
     }

@@ -60,3 +60,10 @@ pub fn reals(inst: &mut InstanceCS, vrs: &[u32]) -> Vec<f64> {
 pub fn set(inst: &mut InstanceCS, vrs: &[u32], values: &[f64]) {
     Common::set_real(inst, vrs, values).unwrap_or_else(|e| panic!("fmi2SetReal({vrs:?}, {values:?}): {e}"));
 }
+
+/// The declared start value of `var` in the XML the `fmi` crate extracted.
+pub fn start_value(name: &str, var: &str) -> f64 {
+    use fmi::traits::FmiImport;
+    let xml = std::fs::read_to_string(import(name).archive_path().join("modelDescription.xml")).expect("modelDescription.xml");
+    crate::xml_start(&xml, var).unwrap_or_else(|| panic!("{name}: no start value for `{var}`"))
+}

@@ -148,6 +148,19 @@ pub fn xml_attr(xml: &str, element: &str, attr: &str) -> Option<String> {
     Some(tag[i..i + j].to_string())
 }
 
+/// The `start` attribute of the ScalarVariable `var` in a modelDescription.xml text (Real or
+/// Integer), so tests compare with the declared start values instead of copies of them.
+pub fn xml_start(xml: &str, var: &str) -> Option<f64> {
+    let key = format!("<ScalarVariable name=\"{var}\"");
+    let at = xml.find(&key)?;
+    let rest = &xml[at..];
+    let end = rest.find("</ScalarVariable>")?;
+    let body = &rest[..end];
+    let i = body.find(" start=\"")? + " start=\"".len();
+    let j = body[i..].find('"')?;
+    body[i..i + j].parse().ok()
+}
+
 /// A process-wide unique instance name, so that log messages (whose target is the instance
 /// name) of tests running in parallel never mix.
 pub fn unique_name(label: &str) -> String {

@@ -399,6 +399,14 @@ impl Inst {
     }
 }
 
+impl Fmu {
+    /// The declared start value of `var` (modelDescription.xml).
+    #[track_caller]
+    pub fn start(&self, var: &str) -> f64 {
+        crate::xml_start(&self.model_description, var).unwrap_or_else(|| panic!("{}: no start value for `{var}` in modelDescription.xml", self.name))
+    }
+}
+
 impl Drop for Inst {
     fn drop(&mut self) {
         // SAFETY: `c` came from fmi2Instantiate and is freed once.

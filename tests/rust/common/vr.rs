@@ -32,11 +32,6 @@ pub mod damper {
     ];
     /// Every output.
     pub const OUTPUTS: &[u32] = &[F, W, P_COIL, E_DISSIPATED];
-    /// Default parameters (variables.rs `DEFAULT`).
-    pub const DEFAULT_K_D: f64 = 500.0;
-    pub const DEFAULT_K_WA: f64 = 800.0;
-    pub const DEFAULT_K_WB: f64 = 800.0;
-    pub const DEFAULT_RHO: f64 = 10.0;
 }
 
 /// `quarter_car`.
