@@ -1,10 +1,11 @@
 //! `fmi2DoStep` and the rest of the Co-Simulation-specific functions.
 
-use crate::instance::{Fail, guard, reject};
+use crate::instance::{Fail, c_slice, c_slice_mut, guard, reject};
 use crate::logging::CAT_EVENTS;
 use crate::model::Model;
 use crate::state::allowed;
 use crate::types::*;
+use model_description::{BaseType, Causality, Variable};
 
 /// How far `currentCommunicationPoint` may drift from the FMU's own time (accumulated rounding
 /// in the master's time keeping) before it is an error: relative to the larger magnitude.
@@ -51,23 +52,113 @@ pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
     guard::<M>(c, "fmi2CancelStep", allowed::GET_STATUS, |_| reject("no asynchronous step is in progress (fmi2DoStep is synchronous)"))
 }
 
-/// `fmi2SetRealInputDerivatives`: declared unsupported (`canInterpolateInputs = false`).
-pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _order: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status {
-    guard::<M>(c, "fmi2SetRealInputDerivatives", allowed::SET_REAL_INPUT_DERIVATIVES, |_| {
+/// The table row of Real variable `vr` for an input/output-derivative call; `Err` names the
+/// value reference and the value that was not set (`shown`, for a set) in the style of
+/// `fmi2SetReal`.
+fn derivative_row<M: Model>(vr: fmi2ValueReference, want: Causality, shown: Option<f64>) -> Result<&'static Variable<M>, Fail> {
+    let tail = shown.map(|x| format!("; value {x} not set")).unwrap_or_default();
+    let vars = M::variables();
+    let Some(v) = vars.get(vr as usize) else {
+        return reject(format!(
+            "unknown value reference {vr} (`{}` has value references 0..={}){tail}",
+            M::info().model_identifier,
+            vars.len().saturating_sub(1)
+        ));
+    };
+    if v.base_type() != BaseType::Real {
+        return reject(format!("value reference {vr} is `{}`, a {:?} variable, not Real (only Real variables have derivatives){tail}", v.name, v.base_type()));
+    }
+    if v.causality != want {
+        let what = if want == Causality::Input { "only inputs take derivatives" } else { "only outputs provide derivatives" };
+        return reject(format!("variable `{}` (vr {vr}) has causality {:?}: {what}{tail}", v.name, v.causality));
+    }
+    Ok(v)
+}
+
+/// Every element of a `fmi2SetRealInputDerivatives` call checked before any is applied.
+fn check_input_derivatives<M: Model>(vrs: &[fmi2ValueReference], orders: &[fmi2Integer], xs: &[fmi2Real]) -> Result<(), Fail> {
+    let max = M::MAX_INPUT_DERIVATIVE_ORDER;
+    for ((&r, &o), &x) in vrs.iter().zip(orders).zip(xs) {
+        let row = derivative_row::<M>(r, Causality::Input, Some(x))?;
+        if !(1..=max).contains(&o) {
+            return reject(format!(
+                "variable `{}` (vr {r}): derivative order {o} is not supported (this FMU takes input derivatives of order 1..={max}); value {x} not set",
+                row.name
+            ));
+        }
+        if !x.is_finite() {
+            return reject(format!("variable `{}` (vr {r}): derivative of order {o} = {x} is not finite", row.name));
+        }
+    }
+    Ok(())
+}
+
+/// The output derivatives of a `fmi2GetRealOutputDerivatives` call into `buf` (`buf.len()`
+/// elements); the first invalid element rejects the call.
+fn output_derivatives<M: Model>(model: &M, vrs: &[fmi2ValueReference], orders: &[fmi2Integer], buf: &mut [f64]) -> Result<(), Fail> {
+    let max = M::info().co_simulation.max_output_derivative_order;
+    for ((&r, &o), slot) in vrs.iter().zip(orders).zip(buf.iter_mut()) {
+        let row = derivative_row::<M>(r, Causality::Output, None)?;
+        if !(o >= 1 && i64::from(o) <= i64::from(max)) {
+            return reject(format!("variable `{}` (vr {r}): derivative order {o} is not provided (maxOutputDerivativeOrder = {max})", row.name));
+        }
+        *slot = model.output_derivative(r, o).map_err(|e| Fail::Reject(format!("variable `{}` (vr {r}), order {o}: {e}", row.name)))?;
+    }
+    Ok(())
+}
+
+/// `fmi2SetRealInputDerivatives`: first derivatives of Real inputs for the next step (see
+/// [`Model::set_input_derivative`] for the semantics). Rejected as a whole, nothing applied,
+/// when any element is invalid: unknown or non-input value reference, order other than
+/// `1..=M::MAX_INPUT_DERIVATIVE_ORDER`, non-finite value. A model that holds its inputs
+/// (`canInterpolateInputs = false`) rejects every non-empty call.
+pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, order: *const fmi2Integer, v: *const fmi2Real) -> fmi2Status {
+    guard::<M>(c, "fmi2SetRealInputDerivatives", allowed::SET_REAL_INPUT_DERIVATIVES, |inst| {
         if n == 0 {
             return Ok(fmi2OK);
         }
-        reject("input derivatives are not supported (canInterpolateInputs = false): inputs are held constant over a step")
+        let max = M::MAX_INPUT_DERIVATIVE_ORDER;
+        if !M::info().co_simulation.can_interpolate_inputs || max < 1 {
+            return reject("input derivatives are not supported (canInterpolateInputs = false): inputs are held constant over a step");
+        }
+        let vrs = c_slice(vr, n, "vr")?;
+        let orders = c_slice(order, n, "order")?;
+        let xs = c_slice(v, n, "value")?;
+        inst.log_call(|| format!("fmi2SetRealInputDerivatives(vr={vrs:?}, order={orders:?}, value={xs:?})"));
+        check_input_derivatives::<M>(vrs, orders, xs)?;
+        for ((&r, &o), &x) in vrs.iter().zip(orders).zip(xs) {
+            inst.model.set_input_derivative(r, o, x).map_err(Fail::Reject)?;
+        }
+        Ok(fmi2OK)
     })
 }
 
-/// `fmi2GetRealOutputDerivatives`: declared unsupported (`maxOutputDerivativeOrder = 0`).
-pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _order: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status {
-    guard::<M>(c, "fmi2GetRealOutputDerivatives", allowed::GET_REAL_OUTPUT_DERIVATIVES, |_| {
+/// `fmi2GetRealOutputDerivatives`: exact derivatives of Real outputs at the current time, of
+/// order `1..=maxOutputDerivativeOrder` (see [`Model::output_derivative`]). Nothing is written
+/// unless every element is valid.
+pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, order: *const fmi2Integer, v: *mut fmi2Real) -> fmi2Status {
+    guard::<M>(c, "fmi2GetRealOutputDerivatives", allowed::GET_REAL_OUTPUT_DERIVATIVES, |inst| {
         if n == 0 {
             return Ok(fmi2OK);
         }
-        reject("output derivatives are not provided (maxOutputDerivativeOrder = 0)")
+        let max = M::info().co_simulation.max_output_derivative_order;
+        if max == 0 {
+            return reject("output derivatives are not provided (maxOutputDerivativeOrder = 0)");
+        }
+        let vrs = c_slice(vr, n, "vr")?;
+        let orders = c_slice(order, n, "order")?;
+        let out = c_slice_mut(v, n, "value")?;
+        let mut values = [0.0; 16];
+        let mut heap = Vec::new();
+        let buf: &mut [f64] = if n <= values.len() {
+            &mut values[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        output_derivatives(&inst.model, vrs, orders, buf)?;
+        out.copy_from_slice(buf);
+        Ok(fmi2OK)
     })
 }
 

@@ -39,6 +39,33 @@ fn store<M: Model>(inst: &mut Instance<M>, slot: *mut fmi2FMUstate, snap: Snapsh
     Ok(())
 }
 
+/// Bytes with a valid checksum can still carry values no sequence of FMI calls could produce
+/// (crafted or from a buggy writer): check them as if they had been set one by one.
+fn check_content<M: Model>(snap: &Snapshot<M>) -> Result<(), String> {
+    use model_description::Access;
+    for (what, t) in [("time", Some(snap.time)), ("start time", Some(snap.start_time)), ("stop time", snap.stop_time), ("tolerance", snap.tolerance)] {
+        if let Some(t) = t {
+            if !t.is_finite() {
+                return Err(format!("{what} = {t} is not finite"));
+            }
+        }
+    }
+    for v in M::variables() {
+        let x = match v.access {
+            Access::Real { get, .. } => get(&snap.model),
+            Access::Integer { get, .. } => get(&snap.model) as f64,
+            Access::Boolean { .. } => continue,
+        };
+        if !x.is_finite() {
+            return Err(format!("variable `{}` = {x} is not finite", v.name));
+        }
+        if v.settable() {
+            v.range.check(x).map_err(|why| format!("variable `{}` = {x}: {why}", v.name))?;
+        }
+    }
+    snap.model.validate()
+}
+
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, slot: *mut fmi2FMUstate) -> fmi2Status {
     guard::<M>(c, "fmi2GetFMUstate", allowed::FMU_STATE, |inst| {
         let snap = inst.snapshot();
@@ -110,6 +137,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, bytes: *const fm
     guard::<M>(c, "fmi2DeSerializeFMUstate", allowed::FMU_STATE, |inst| {
         let data = c_slice(bytes as *const u8, size, "serializedState")?;
         let snap: Snapshot<M> = snapshot::from_bytes(data, M::info().model_identifier, inst.guid).map_err(Fail::Reject)?;
+        check_content(&snap).map_err(|e| Fail::Reject(format!("FMU state rejected: {e}")))?;
         store(inst, slot, snap)?;
         Ok(fmi2OK)
     })

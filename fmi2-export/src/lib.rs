@@ -28,9 +28,26 @@ pub mod values;
 pub use model::Model;
 pub use model_description;
 
-/// What this runtime implements, declared identically by every FMU built on it (the capability
-/// flags must say exactly what is implemented, and that is decided here, not per model).
+/// What this runtime implements, declared by every FMU built on it whose model implements
+/// first-order input interpolation and output derivatives ([`Model::MAX_INPUT_DERIVATIVE_ORDER`]
+/// `= 1`, [`Model::set_input_derivative`], [`Model::output_derivative`]; both FMUs of this
+/// project do). The capability flags must say exactly what is implemented, and that is decided
+/// here, not per model: a model keeping the trait's rejecting defaults declares
+/// [`CO_SIMULATION_CAPABILITIES_ZOH`] instead.
+///
+/// `canInterpolateInputs = true`, `maxOutputDerivativeOrder = 1`: a master may pass first
+/// derivatives of the inputs for the next step (`fmi2SetRealInputDerivatives`, integrated
+/// exactly) and read exact first derivatives of the outputs (`fmi2GetRealOutputDerivatives`).
+/// A master that does neither gets the exact zero-order hold, as before.
 pub const CO_SIMULATION_CAPABILITIES: model_description::CoSimulationCapabilities = model_description::CoSimulationCapabilities {
+    can_interpolate_inputs: true,
+    max_output_derivative_order: 1,
+    ..CO_SIMULATION_CAPABILITIES_ZOH
+};
+
+/// The capabilities of a model that holds its inputs constant over a step and provides no
+/// output derivatives (the [`Model`] trait's defaults).
+pub const CO_SIMULATION_CAPABILITIES_ZOH: model_description::CoSimulationCapabilities = model_description::CoSimulationCapabilities {
     can_handle_variable_communication_step_size: true,
     can_interpolate_inputs: false,
     max_output_derivative_order: 0,

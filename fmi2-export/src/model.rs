@@ -39,4 +39,38 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     fn states(&self, x: &mut [f64]);
     /// Time derivatives of [`Model::states`] at the current time and inputs.
     fn derivatives(&self, dx: &mut [f64]);
+
+    /// Highest order of input derivative the model integrates (`fmi2SetRealInputDerivatives`);
+    /// 0 (the default): none, every input is held constant over a step. A model that sets this
+    /// above 0 must declare `canInterpolateInputs = true` (see
+    /// [`crate::CO_SIMULATION_CAPABILITIES`]) and implement [`Model::set_input_derivative`].
+    const MAX_INPUT_DERIVATIVE_ORDER: i32 = 0;
+
+    /// `fmi2SetRealInputDerivatives` for one element, after the runtime has checked it: `vr` is
+    /// a Real input of the table, `1 <= order <= MAX_INPUT_DERIVATIVE_ORDER`, `value` finite.
+    ///
+    /// Semantics (this runtime's reading of FMI 2.0 section 4.2.1, "inputs and their
+    /// derivatives are set with respect to the beginning of a communication step"): over the
+    /// next `fmi2DoStep(tc, h)` the input is `u(tc) + value * (t - tc)` (order 1). The model
+    /// must integrate that ramp exactly or error-controlled. After the step the input's value
+    /// is its extrapolated value `u(tc) + value * h` and the derivative is back to 0, so a
+    /// master that sets no derivative gets exactly the zero-order hold.
+    ///
+    /// Default: reject (the model holds its inputs constant).
+    fn set_input_derivative(&mut self, vr: u32, order: i32, value: f64) -> Result<(), String> {
+        let _ = (vr, order, value);
+        Err("input derivatives are not supported (canInterpolateInputs = false): inputs are held constant over a step".into())
+    }
+
+    /// `fmi2GetRealOutputDerivatives` for one element, after the runtime has checked it: `vr`
+    /// is a Real output of the table and `1 <= order <= maxOutputDerivativeOrder` of
+    /// [`Model::info`]. The value is the exact derivative at the current time (after a step:
+    /// at its end), right-sided where the output has a kink, with the inputs and input
+    /// derivatives currently set.
+    ///
+    /// Default: reject.
+    fn output_derivative(&self, vr: u32, order: i32) -> Result<f64, String> {
+        let _ = (vr, order);
+        Err("output derivatives are not provided (maxOutputDerivativeOrder = 0)".into())
+    }
 }

@@ -27,16 +27,16 @@ fn with_value(f: Fail, x: &dyn std::fmt::Display) -> Fail {
     }
 }
 
-fn check_settable<M: Model>(inst: &Instance<M>, vr: fmi2ValueReference, v: &Variable<M>) -> Result<(), Fail> {
+fn check_settable<M: Model>(inst: &Instance<M>, vr: fmi2ValueReference, v: &Variable<M>, x: &dyn std::fmt::Display) -> Result<(), Fail> {
     if !v.settable() || matches!(v.causality, Causality::Output | Causality::Local | Causality::CalculatedParameter | Causality::Independent) {
-        return reject(format!("variable `{}` (vr {vr}) has causality {:?} and cannot be set", v.name, v.causality));
+        return reject(format!("variable `{}` (vr {vr}) has causality {:?} and cannot be set; value {x} not set", v.name, v.causality));
     }
     if v.variability == Variability::Constant {
-        return reject(format!("variable `{}` (vr {vr}) is a constant", v.name));
+        return reject(format!("variable `{}` (vr {vr}) is a constant; value {x} not set", v.name));
     }
     if inst.state == FmuState::StepComplete && !(v.causality == Causality::Input || v.variability == Variability::Tunable) {
         return reject(format!(
-            "variable `{}` (vr {vr}) is a {:?} {:?} and cannot be set after initialization (only inputs and tunable parameters can)",
+            "variable `{}` (vr {vr}) is a {:?} {:?} and cannot be set after initialization (only inputs and tunable parameters can); value {x} not set",
             v.name, v.variability, v.causality
         ));
     }
@@ -91,7 +91,7 @@ pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference
         let mut todo = Vec::with_capacity(n);
         for (&r, &x) in vrs.iter().zip(xs) {
             let v = lookup::<M>(r, BaseType::Real).map_err(|e| with_value(e, &x))?;
-            check_settable(inst, r, v)?;
+            check_settable(inst, r, v, &x)?;
             check_value(r, v, x, &x)?;
             todo.push((v, x));
         }
@@ -113,7 +113,7 @@ pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
         let mut todo = Vec::with_capacity(n);
         for (&r, &x) in vrs.iter().zip(xs) {
             let v = lookup::<M>(r, BaseType::Integer).map_err(|e| with_value(e, &x))?;
-            check_settable(inst, r, v)?;
+            check_settable(inst, r, v, &x)?;
             check_value(r, v, x as f64, &x)?;
             todo.push((v, x));
         }
@@ -135,7 +135,7 @@ pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
         let mut todo = Vec::with_capacity(n);
         for (&r, &x) in vrs.iter().zip(xs) {
             let v = lookup::<M>(r, BaseType::Boolean).map_err(|e| with_value(e, &x))?;
-            check_settable(inst, r, v)?;
+            check_settable(inst, r, v, &x)?;
             todo.push((v, x != fmi2False));
         }
         for (v, x) in todo {

@@ -166,6 +166,137 @@ fn one_minus_phi_over_x(x: f64) -> f64 {
     }
 }
 
+/// Inputs varying linearly over a step (first-order input interpolation of a co-simulation
+/// master, `fmi2SetRealInputDerivatives`): `v(tau) = v0 + dv*tau`, `u(tau) = u0 + du*tau` for
+/// `0 <= tau <= h`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ramp {
+    /// Piston velocity at the start of the step \[m/s\].
+    pub v0: f64,
+    /// Its time derivative over the step \[m/s2\].
+    pub dv: f64,
+    /// Coil voltage at the start of the step \[V\].
+    pub u0: f64,
+    /// Its time derivative over the step \[V/s\].
+    pub du: f64,
+}
+
+/// Exact solution of eq. (1)-(2) over a step of length `h >= 0` with the linearly varying
+/// inputs of [`Ramp`] (`law` says how `u` enters eq. (1)).
+///
+/// With `dv = du = 0` this is [`step_exact`] (the same code path, bit for bit).
+///
+/// Otherwise the step is split where `v` crosses zero (and, for [`VoltageLaw::Magnitude`],
+/// where `u` does). On each piece `v` keeps one sign `s`, and eq. (2) is rate independent:
+/// with the stroke magnitude `xi(tau) = |x(tau) - x(0)| = tau (|v(0)| + |v(tau)|)/2`,
+///
+/// ```text
+/// w(tau) = s + (w0 - s) exp(-rho xi(tau))                  (closed form, any v(t) of one sign)
+/// G(xi)  = integral w dx = s xi [w0 + (s - w0) q(rho xi)]  (q as in step_exact)
+/// E      = k_d integral v^2 dt + integral c(t) dG,   c(t) = k_wa + k_wb u_eff(t)
+///        = k_d T (v_a^2 + v_a v_b + v_b^2)/3 + c(T) G(T) - c' integral_0^T G(xi(tau)) dtau
+/// ```
+///
+/// (integration by parts; `c` is linear on a piece). Everything is closed form except the
+/// last integral, needed only when `c` varies (`du != 0`); it is computed by adaptive 5-point
+/// Gauss-Legendre quadrature to an absolute error below `1e-14 * T * xi(T)` (its integrand is
+/// analytic on the piece and bounded by `xi(T)`), i.e. error-controlled to rounding level.
+///
+/// `w` is clamped between its value at the start of each piece and `s`, so `|w| <= 1` holds
+/// as for [`step_exact`]. Non-finite inputs propagate as NaN/inf.
+pub fn step_ramp(p: &DahlParameters, law: VoltageLaw, r: Ramp, w0: f64, h: f64) -> DahlStep {
+    if r.dv == 0.0 && r.du == 0.0 {
+        return step_exact(p, r.v0, law.effective(r.u0), w0, h);
+    }
+    if h.is_nan() || [r.v0, r.dv, r.u0, r.du, w0].iter().any(|x| !x.is_finite()) {
+        return DahlStep { w: f64::NAN, energy: f64::NAN };
+    }
+    if h <= 0.0 {
+        return DahlStep { w: w0, energy: 0.0 };
+    }
+    // Split points: zero crossings of v (and of u under the magnitude law) inside (0, h).
+    let crossing = |x0: f64, dx: f64| {
+        let tau = -x0 / dx;
+        (dx != 0.0 && tau > 0.0 && tau < h).then_some(tau)
+    };
+    let tv = crossing(r.v0, r.dv);
+    let tu = if law == VoltageLaw::Magnitude { crossing(r.u0, r.du) } else { None };
+    let mut cuts = [0.0, h, h, h];
+    let mut n = 1;
+    for t in [tv, tu].into_iter().flatten() {
+        cuts[n] = t;
+        n += 1;
+    }
+    cuts[n] = h;
+    cuts[1..n].sort_by(f64::total_cmp);
+    // Inputs at a cut: exactly zero at their own crossing.
+    let v_at = |t: f64| if Some(t) == tv { 0.0 } else { r.v0 + r.dv * t };
+    let u_at = |t: f64| if Some(t) == tu { 0.0 } else { r.u0 + r.du * t };
+
+    let mut w = w0;
+    let mut energy = 0.0;
+    for k in 0..n {
+        let (a, b) = (cuts[k], cuts[k + 1]);
+        if b <= a {
+            continue;
+        }
+        let st = ramp_piece(p, law, [v_at(a), v_at(b)], [u_at(a), u_at(b)], w, b - a);
+        w = st.w;
+        energy += st.energy;
+    }
+    DahlStep { w, energy }
+}
+
+/// One piece of [`step_ramp`]: `v` linear from `v[0]` to `v[1]` without a change of sign, `u`
+/// linear from `u[0]` to `u[1]` (without a change of sign under the magnitude law), length `t`.
+fn ramp_piece(p: &DahlParameters, law: VoltageLaw, v: [f64; 2], u: [f64; 2], w0: f64, t: f64) -> DahlStep {
+    let [va, vb] = v;
+    let s = if va + vb < 0.0 { -1.0 } else { 1.0 };
+    // stroke magnitude after tau, for v linear of one sign
+    let xi = |tau: f64| 0.5 * tau * (va.abs() + (va + (vb - va) * (tau / t)).abs());
+    let xi_end = 0.5 * t * (va.abs() + vb.abs());
+    let x = p.rho * xi_end;
+    let mut w = if x <= 1.0 { w0 + (s - w0) * (-(-x).exp_m1()) } else { s + (w0 - s) * (-x).exp() };
+    if x >= 0.0 {
+        let (lo, hi) = if w0 <= s { (w0, s) } else { (s, w0) };
+        w = w.clamp(lo, hi);
+    }
+    // G(xi) = integral of w dx over the piece so far
+    let g = |xi: f64| s * xi * (w0 + (s - w0) * one_minus_phi_over_x(p.rho * xi));
+    let viscous = p.k_d * t * (va * va + va * vb + vb * vb) / 3.0;
+    let (ca, cb) = (p.hysteresis_gain(law.effective(u[0])), p.hysteresis_gain(law.effective(u[1])));
+    let hysteresis = if ca == cb {
+        ca * g(xi_end)
+    } else {
+        let tol = 1e-14 * t * xi_end.max(f64::MIN_POSITIVE);
+        cb * g(xi_end) - (cb - ca) / t * gauss_legendre_adaptive(&|tau| g(xi(tau)), 0.0, t, tol, 40)
+    };
+    DahlStep { w, energy: viscous + hysteresis }
+}
+
+/// 5-point Gauss-Legendre rule on `[a, b]`.
+fn gauss_legendre5(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    const X: [f64; 5] = [0.0, 0.538_469_310_105_683_1, -0.538_469_310_105_683_1, 0.906_179_845_938_664, -0.906_179_845_938_664];
+    const W: [f64; 5] = [0.568_888_888_888_888_9, 0.478_628_670_499_366_47, 0.478_628_670_499_366_47, 0.236_926_885_056_189_08, 0.236_926_885_056_189_08];
+    let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
+    r * X.iter().zip(W).map(|(&x, w)| w * f(m + r * x)).sum::<f64>()
+}
+
+/// Adaptive Gauss-Legendre: accept a panel when the 5-point rule on it and on its two halves
+/// agree to `tol` (scaled by the panel's share of the interval), else bisect (at most `depth`
+/// levels, beyond which the refined estimate is taken as is).
+fn gauss_legendre_adaptive(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
+    fn rec(f: &dyn Fn(f64) -> f64, a: f64, b: f64, whole: f64, tol: f64, depth: u32) -> f64 {
+        let m = 0.5 * (a + b);
+        let (l, r) = (gauss_legendre5(f, a, m), gauss_legendre5(f, m, b));
+        if depth == 0 || (l + r - whole).abs() <= tol {
+            return l + r;
+        }
+        rec(f, a, m, l, 0.5 * tol, depth - 1) + rec(f, m, b, r, 0.5 * tol, depth - 1)
+    }
+    rec(f, a, b, gauss_legendre5(f, a, b), tol, depth)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

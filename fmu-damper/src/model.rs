@@ -16,6 +16,10 @@ pub struct MrDamper {
     // inputs
     pub v_rel: f64,
     pub u: f64,
+    /// First time derivatives of the inputs for the next step (`fmi2SetRealInputDerivatives`),
+    /// 0 unless a master set them; consumed (reset to 0) by the step.
+    pub v_rel_der: f64,
+    pub u_der: f64,
     // continuous states
     pub w: f64,
     pub energy: f64,
@@ -31,6 +35,27 @@ impl MrDamper {
     }
     pub fn coil_power(&self) -> f64 {
         self.u * self.u / self.r_coil
+    }
+    /// Right time derivative of the effective voltage `u_eff(u)` with `du/dt = u_der`.
+    fn effective_voltage_rate(&self) -> f64 {
+        match self.voltage_law {
+            VoltageLaw::Linear => self.u_der,
+            // d|u|/dt = sign(u) u', and |u'| from u = 0 (right derivative)
+            VoltageLaw::Magnitude if self.u > 0.0 => self.u_der,
+            VoltageLaw::Magnitude if self.u < 0.0 => -self.u_der,
+            VoltageLaw::Magnitude => self.u_der.abs(),
+        }
+    }
+    /// `dw/dt`, eq. (2), at the current inputs.
+    pub fn w_rate(&self) -> f64 {
+        dahl::w_rate(&self.params, self.v_rel, self.w)
+    }
+    /// Exact `dF/dt` from eq. (1)-(2) with the input derivatives set:
+    /// `k_d v' + k_wb u_eff' w + (k_wa + k_wb u_eff) w'`.
+    pub fn force_rate(&self) -> f64 {
+        self.params.k_d * self.v_rel_der
+            + self.params.k_wb * self.effective_voltage_rate() * self.w
+            + self.params.hysteresis_gain(self.effective_voltage()) * self.w_rate()
     }
 }
 
@@ -49,22 +74,69 @@ impl Model for MrDamper {
             w_start: 0.0,
             v_rel: 0.0,
             u: 0.0,
+            v_rel_der: 0.0,
+            u_der: 0.0,
             w: 0.0,
             energy: 0.0,
         }
+    }
+    /// The Dahl variable is bounded: |w| <= 1 (checked at initialization and on restored states).
+    fn validate(&self) -> Result<(), String> {
+        if !(self.w.abs() <= 1.0) {
+            return Err(format!("hysteresis variable w = {} is outside [-1, 1]", self.w));
+        }
+        Ok(())
     }
     fn initialize(&mut self, _t: f64) {
         self.w = self.w_start;
         self.energy = 0.0;
     }
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
-        let s = dahl::step_exact(&self.params, self.v_rel, self.effective_voltage(), self.w, h);
+        let ramp = self.v_rel_der != 0.0 || self.u_der != 0.0;
+        let s = if ramp {
+            let r = dahl::Ramp { v0: self.v_rel, dv: self.v_rel_der, u0: self.u, du: self.u_der };
+            dahl::step_ramp(&self.params, self.voltage_law, r, self.w, h)
+        } else {
+            dahl::step_exact(&self.params, self.v_rel, self.effective_voltage(), self.w, h)
+        };
         if !(s.w.is_finite() && s.energy.is_finite()) {
-            return Err(format!("non-finite result w = {}, energy = {} (v_rel = {}, u = {})", s.w, s.energy, self.v_rel, self.u));
+            return Err(format!(
+                "non-finite result w = {}, energy = {} (v_rel = {}, u = {}, dv_rel/dt = {}, du/dt = {})",
+                s.w, s.energy, self.v_rel, self.u, self.v_rel_der, self.u_der
+            ));
         }
         self.w = s.w;
         self.energy += s.energy;
+        if ramp {
+            // the inputs end the step at their extrapolated values; the derivatives are used up
+            self.v_rel += self.v_rel_der * h;
+            self.u += self.u_der * h;
+            self.v_rel_der = 0.0;
+            self.u_der = 0.0;
+        }
         Ok(())
+    }
+
+    /// `v_rel` and `u` are integrated exactly for linear inputs ([`dahl::step_ramp`]).
+    const MAX_INPUT_DERIVATIVE_ORDER: i32 = 1;
+    fn set_input_derivative(&mut self, vr: u32, _order: i32, value: f64) -> Result<(), String> {
+        match VARIABLES.get(vr as usize).map(|v| v.name) {
+            Some("v_rel") => self.v_rel_der = value,
+            Some("u") => self.u_der = value,
+            _ => return Err(format!("value reference {vr} is not an input of mr_damper")),
+        }
+        Ok(())
+    }
+    /// Exact first derivatives: `F' = k_d v' + k_wb u_eff' w + (k_wa + k_wb u_eff) w'`,
+    /// `w' = rho (v - |v| w)`, `P_coil' = 2 u u' / R_coil`, `E_dissipated' = F v`.
+    fn output_derivative(&self, vr: u32, _order: i32) -> Result<f64, String> {
+        Ok(match VARIABLES.get(vr as usize).map(|v| v.name) {
+            Some("F") => self.force_rate(),
+            Some("w") => self.w_rate(),
+            Some("P_coil") => 2.0 * self.u * self.u_der / self.r_coil,
+            Some("E_dissipated") => self.force() * self.v_rel,
+            _ => return Err(format!("value reference {vr} is not an output of mr_damper")),
+        })
     }
 
     /// `[w, E_dissipated]`.

@@ -1,9 +1,14 @@
 //! Packaging of a `.fmu` archive, and the `main` of the tiny packaging binaries.
 //!
 //! An FMU is a zip archive with `modelDescription.xml` at the root, the shared library in
-//! `binaries/<platform>/<modelIdentifier>.<ext>`, and (optionally) `documentation/index.html`.
+//! `binaries/<platform>/<modelIdentifier>.<ext>`, `documentation/index.html` (generated, see
+//! [`crate::docs`]) and optional extras (further documentation, plots, the icon `model.png`).
 //! The archive is reproducible: entries sorted by path, fixed timestamps (1980-01-01 00:00,
 //! the zip epoch), fixed permissions, deflate compression.
+//!
+//! The archive declares exactly one platform, [`platform_folder`] of the packaging build, and
+//! [`package_cli`] refuses a shared library whose format is not that platform's
+//! ([`check_library`]), so an FMU never claims a platform whose binary it does not hold.
 
 use std::collections::BTreeMap;
 use std::io::{Cursor, Write as _};
@@ -12,7 +17,7 @@ use std::path::{Path, PathBuf};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, System, ZipWriter};
 
-use crate::docs::documentation_html;
+use crate::docs::{DocContent, INDEX_ENTRY, documentation_page};
 use crate::error::DescriptionError;
 use crate::guid::guid;
 use crate::variables::{ModelInfo, Variable};
@@ -84,13 +89,25 @@ pub fn fmu_entries<M>(
     library: Vec<u8>,
     extra: &[(String, Vec<u8>)],
 ) -> Result<Vec<(String, Vec<u8>)>, DescriptionError> {
+    fmu_entries_with(info, vars, library, extra, &DocContent::default())
+}
+
+/// [`fmu_entries`] with the FMU's own documentation content (sections, figures) in
+/// `documentation/index.html`.
+pub fn fmu_entries_with<M>(
+    info: &ModelInfo,
+    vars: &[Variable<M>],
+    library: Vec<u8>,
+    extra: &[(String, Vec<u8>)],
+    doc: &DocContent,
+) -> Result<Vec<(String, Vec<u8>)>, DescriptionError> {
     let guid = guid(info, vars)?;
     let xml = render_xml(info, vars, &guid)?;
-    let html = documentation_html(info, vars, &guid)?;
     let mut entries = BTreeMap::new();
     entries.insert("modelDescription.xml".to_string(), xml.into_bytes());
     entries.insert(binary_entry(info.model_identifier), library);
-    entries.insert("documentation/index.html".to_string(), html.into_bytes());
+    // reserved until the page is rendered, so an extra cannot take its path
+    entries.insert(INDEX_ENTRY.to_string(), Vec::new());
     for (path, bytes) in extra {
         check_entry_path(path)?;
         if entries.insert(path.clone(), bytes.clone()).is_some() {
@@ -100,7 +117,66 @@ pub fn fmu_entries<M>(
             });
         }
     }
+    let others: Vec<&str> = entries
+        .keys()
+        .map(String::as_str)
+        .filter(|p| *p != INDEX_ENTRY)
+        .collect();
+    let html = documentation_page(info, vars, &guid, doc, &others)?;
+    entries.insert(INDEX_ENTRY.to_string(), html.into_bytes());
     Ok(entries.into_iter().collect())
+}
+
+/// Checks that `library` is a shared library of `platform` (a folder name of
+/// [`platform_folder`]): for `linux64` a 64-bit little-endian x86-64 ELF shared object, for
+/// `linux32` a 32-bit x86 ELF, for `win64`/`win32` a PE image, for `darwin64` a 64-bit
+/// Mach-O. It only reads the headers; it is a guard against packaging the wrong file.
+pub fn check_library(library: &[u8], platform: &str) -> Result<(), DescriptionError> {
+    let bad = |reason: String| DescriptionError::InvalidArchivePath {
+        path: format!("binaries/{platform}/"),
+        reason,
+    };
+    let u16_at = |i: usize| library.get(i..i + 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
+    match platform {
+        "linux64" | "linux32" => {
+            let (class, machine) = if platform == "linux64" { (2, 62) } else { (1, 3) };
+            if library.len() < 20 || &library[..4] != b"\x7fELF" {
+                return Err(bad("the library is not an ELF file".to_string()));
+            }
+            if library[4] != class || library[5] != 1 {
+                return Err(bad(format!(
+                    "ELF class/data {}/{} is not {}-bit little-endian",
+                    library[4],
+                    library[5],
+                    if class == 2 { 64 } else { 32 }
+                )));
+            }
+            if u16_at(16) != Some(3) {
+                return Err(bad("the ELF file is not a shared object (ET_DYN)".to_string()));
+            }
+            if u16_at(18) != Some(machine) {
+                return Err(bad(format!(
+                    "ELF machine {:?} is not {} ({machine})",
+                    u16_at(18),
+                    if machine == 62 { "x86-64" } else { "x86" }
+                )));
+            }
+            Ok(())
+        }
+        "win64" | "win32" => {
+            if library.len() < 64 || &library[..2] != b"MZ" {
+                return Err(bad("the library is not a PE (MZ) file".to_string()));
+            }
+            Ok(())
+        }
+        "darwin64" => {
+            if library.len() < 4 || library[..4] != [0xcf, 0xfa, 0xed, 0xfe] {
+                return Err(bad("the library is not a 64-bit Mach-O file".to_string()));
+            }
+            Ok(())
+        }
+        other => Err(bad(format!("unknown platform {other:?}"))),
+    }
 }
 
 /// A reproducible zip archive of `entries`, in the given order.
@@ -139,9 +215,21 @@ pub fn write_fmu<M>(
     extra: &[(String, Vec<u8>)],
     out: &Path,
 ) -> Result<PathBuf, DescriptionError> {
+    write_fmu_with(info, vars, shared_library, extra, &DocContent::default(), out)
+}
+
+/// [`write_fmu`] with the FMU's own documentation content.
+pub fn write_fmu_with<M>(
+    info: &ModelInfo,
+    vars: &[Variable<M>],
+    shared_library: &Path,
+    extra: &[(String, Vec<u8>)],
+    doc: &DocContent,
+    out: &Path,
+) -> Result<PathBuf, DescriptionError> {
     let library =
         std::fs::read(shared_library).map_err(|e| DescriptionError::io(shared_library, &e))?;
-    let entries = fmu_entries(info, vars, library, extra)?;
+    let entries = fmu_entries_with(info, vars, library, extra, doc)?;
     let path = out.join(format!("{}.fmu", info.model_identifier));
     write_file(&path, &zip_bytes(&entries)?)?;
     Ok(path)
@@ -154,25 +242,38 @@ pub struct PackageArgs {
     pub out: PathBuf,
     /// `--lib FILE`: the shared library, instead of searching next to the executable.
     pub library: Option<PathBuf>,
+    /// `--extra ARCHIVE_PATH=FILE` (repeatable): further archive entries read from files, e.g.
+    /// `model.png=target/assets/model.png`.
+    pub extra: Vec<(String, PathBuf)>,
     /// `--help` was given.
     pub help: bool,
 }
 
+impl Default for PackageArgs {
+    /// The defaults of an empty command line.
+    fn default() -> Self {
+        PackageArgs {
+            out: PathBuf::from("dist"),
+            library: None,
+            extra: Vec::new(),
+            help: false,
+        }
+    }
+}
+
 /// Usage text of the packaging binaries.
-pub const USAGE: &str = "usage: [--out DIR] [--lib SHARED_LIBRARY]\n  \
+pub const USAGE: &str = "usage: [--out DIR] [--lib SHARED_LIBRARY] [--extra ARCHIVE_PATH=FILE]...\n  \
     --out DIR   where to write <modelIdentifier>.fmu and <modelIdentifier>/modelDescription.xml (default: dist)\n  \
-    --lib FILE  the shared library to package (default: found next to this executable)";
+    --lib FILE  the shared library to package (default: found next to this executable)\n  \
+    --extra ARCHIVE_PATH=FILE  add FILE to the archive as ARCHIVE_PATH (repeatable), e.g.\n              \
+    model.png=icon.png (the icon) or documentation/plot.png=plot.png";
 
 /// Parses the arguments (without the program name).
 pub fn parse_args(args: impl IntoIterator<Item = String>) -> Result<PackageArgs, DescriptionError> {
     let usage = |message: String| DescriptionError::Usage {
         message: format!("{message}\n{USAGE}"),
     };
-    let mut parsed = PackageArgs {
-        out: PathBuf::from("dist"),
-        library: None,
-        help: false,
-    };
+    let mut parsed = PackageArgs::default();
     let mut args = args.into_iter();
     while let Some(arg) = args.next() {
         let (flag, inline) = match arg.split_once('=') {
@@ -188,6 +289,19 @@ pub fn parse_args(args: impl IntoIterator<Item = String>) -> Result<PackageArgs,
         match flag.as_str() {
             "--out" | "-o" => parsed.out = PathBuf::from(value()?),
             "--lib" => parsed.library = Some(PathBuf::from(value()?)),
+            "--extra" => {
+                let spec = value()?;
+                match spec.split_once('=') {
+                    Some((path, file)) if !path.is_empty() && !file.is_empty() => {
+                        parsed.extra.push((path.to_string(), PathBuf::from(file)));
+                    }
+                    _ => {
+                        return Err(usage(format!(
+                            "--extra needs ARCHIVE_PATH=FILE, got {spec:?}"
+                        )));
+                    }
+                }
+            }
             "--help" | "-h" => parsed.help = true,
             _ => return Err(usage(format!("unknown argument {arg:?}"))),
         }
@@ -234,11 +348,41 @@ pub fn package_cli<M>(
     extra: &[(String, Vec<u8>)],
     args: &PackageArgs,
 ) -> Result<Vec<PathBuf>, DescriptionError> {
+    package_cli_with(info, vars, library_file_name, extra, &DocContent::default(), args)
+}
+
+/// [`package_cli`] with the FMU's own documentation content. The archive gets `extra` and the
+/// files of `args.extra`; the library must pass [`check_library`] for [`platform_folder`].
+pub fn package_cli_with<M>(
+    info: &ModelInfo,
+    vars: &[Variable<M>],
+    library_file_name: &str,
+    extra: &[(String, Vec<u8>)],
+    doc: &DocContent,
+    args: &PackageArgs,
+) -> Result<Vec<PathBuf>, DescriptionError> {
     let library = match &args.library {
         Some(path) => path.clone(),
         None => find_library_next_to_exe(library_file_name)?,
     };
-    let fmu = write_fmu(info, vars, &library, extra, &args.out)?;
+    let library_bytes = std::fs::read(&library).map_err(|e| DescriptionError::io(&library, &e))?;
+    check_library(&library_bytes, platform_folder()).map_err(|err| match err {
+        DescriptionError::InvalidArchivePath { path, reason } => {
+            DescriptionError::InvalidArchivePath {
+                path,
+                reason: format!("{}: {reason}", library.display()),
+            }
+        }
+        other => other,
+    })?;
+    let mut all_extra = extra.to_vec();
+    for (path, file) in &args.extra {
+        let bytes = std::fs::read(file).map_err(|e| DescriptionError::io(file, &e))?;
+        all_extra.push((path.clone(), bytes));
+    }
+    let entries = fmu_entries_with(info, vars, library_bytes, &all_extra, doc)?;
+    let fmu = args.out.join(format!("{}.fmu", info.model_identifier));
+    write_file(&fmu, &zip_bytes(&entries)?)?;
     let xml = render_xml(info, vars, &guid(info, vars)?)?;
     let xml_path = args
         .out
@@ -248,18 +392,31 @@ pub fn package_cli<M>(
     Ok(vec![fmu, xml_path])
 }
 
-/// `main` of a packaging binary: `--out DIR` (default `dist`), `--lib FILE`. Prints what it
-/// wrote; on any error prints it and exits with status 1.
+/// `main` of a packaging binary: `--out DIR` (default `dist`), `--lib FILE`,
+/// `--extra ARCHIVE_PATH=FILE`. Prints what it wrote; on any error prints it and exits with
+/// status 1.
 ///
 /// `extra`: further archive entries (path inside the archive, bytes), e.g. documentation.
 pub fn package_main<M>(info: &ModelInfo, vars: &[Variable<M>], library_file_name: &str, extra: &[(&str, &[u8])]) {
+    package_main_with(info, vars, library_file_name, extra, &DocContent::default());
+}
+
+/// [`package_main`] with the FMU's own documentation content (sections and figures of
+/// `documentation/index.html`).
+pub fn package_main_with<M>(
+    info: &ModelInfo,
+    vars: &[Variable<M>],
+    library_file_name: &str,
+    extra: &[(&str, &[u8])],
+    doc: &DocContent,
+) {
     let extra: Vec<(String, Vec<u8>)> = extra.iter().map(|(p, b)| (p.to_string(), b.to_vec())).collect();
     let result = parse_args(std::env::args().skip(1)).and_then(|args| {
         if args.help {
             println!("{USAGE}");
             return Ok(Vec::new());
         }
-        package_cli(info, vars, library_file_name, &extra, &args)
+        package_cli_with(info, vars, library_file_name, &extra, doc, &args)
     });
     match result {
         Ok(paths) => {

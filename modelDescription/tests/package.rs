@@ -19,11 +19,26 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// A stand-in for the shared library: the archive only copies its bytes.
+/// A stand-in for the shared library: the archive only copies its bytes, and the CLI only
+/// reads the ELF header (a 64-bit little-endian x86-64 shared object, as `check_library`
+/// wants for linux64).
 fn fake_library(dir: &Path) -> PathBuf {
     let path = dir.join("libdummy_model.so");
-    std::fs::write(&path, b"\x7fELF not really a library").unwrap();
+    std::fs::write(&path, fake_elf()).unwrap();
     path
+}
+
+/// The first 64 bytes of an x86-64 ELF shared object (e_type = ET_DYN, e_machine = 62).
+fn fake_elf() -> Vec<u8> {
+    let mut h = vec![0u8; 64];
+    h[..4].copy_from_slice(b"\x7fELF");
+    h[4] = 2; // ELFCLASS64
+    h[5] = 1; // little endian
+    h[6] = 1; // EV_CURRENT
+    h[16..18].copy_from_slice(&3u16.to_le_bytes());
+    h[18..20].copy_from_slice(&62u16.to_le_bytes());
+    h.extend_from_slice(b"not really a library");
+    h
 }
 
 fn read_zip(path: &Path) -> Vec<(String, Vec<u8>, zip::DateTime, zip::CompressionMethod)> {
@@ -183,9 +198,11 @@ fn command_line_parsing() {
         PackageArgs {
             out: "dist".into(),
             library: None,
+            extra: Vec::new(),
             help: false
         }
     );
+    assert_eq!(args(&[]).unwrap(), PackageArgs::default());
     assert_eq!(args(&["--out", "x"]).unwrap().out, PathBuf::from("x"));
     assert_eq!(args(&["--out=y"]).unwrap().out, PathBuf::from("y"));
     assert_eq!(
@@ -210,7 +227,7 @@ fn package_cli_writes_fmu_and_unzipped_xml() {
     let args = PackageArgs {
         out: dir.join("dist"),
         library: Some(lib),
-        help: false,
+        ..PackageArgs::default()
     };
     let written = package_cli(&INFO, &table(), "libdummy_model.so", &[], &args).unwrap();
     let xml_path = dir
@@ -233,7 +250,7 @@ fn package_cli_reports_a_missing_library_clearly() {
     let args = PackageArgs {
         out: dir.join("dist"),
         library: None,
-        help: false,
+        ..PackageArgs::default()
     };
     let err = package_cli(&INFO, &table(), "libdoes_not_exist_anywhere.so", &[], &args).unwrap_err();
     let message = err.to_string();

@@ -10,7 +10,7 @@
 
 use integration_tests::fmi2_export::types::*;
 use integration_tests::raw::{self, Inst};
-use integration_tests::vr::{car, damper};
+use integration_tests::vr::{self, car, damper};
 use integration_tests::{logcap, unique_name};
 use std::ptr::{null, null_mut};
 
@@ -127,7 +127,7 @@ fn instantiate_with_null_arguments() {
 fn unknown_value_references_are_rejected() {
     for fmu in both() {
         let i = ready(fmu, "unknown-vr");
-        let n_vars = if fmu.name == "mr_damper" { 12 } else { 21 };
+        let n_vars = vr::count(&fmu.name);
         for bad in [n_vars as u32, 99, u32::MAX] {
             let b = bad.to_string();
             let (s, _) = i.get_real(&[bad]);
@@ -140,7 +140,7 @@ fn unknown_value_references_are_rejected() {
             i.log.expect_error(s, "fmi2SetInteger(unknown vr)", &["fmi2SetInteger", &b]);
         }
         // One bad reference among good ones: nothing is written (atomic set).
-        let input = if fmu.name == "mr_damper" { damper::V_REL } else { car::F_D };
+        let input = if fmu.name == "mr_damper" { damper::V_REL() } else { car::F_D() };
         let before = i.real(input);
         let s = i.set_real(&[input, 99], &[0.123, 1.0]);
         i.log.expect_error(s, "fmi2SetReal([input, 99])", &["fmi2SetReal", "99"]);
@@ -152,14 +152,14 @@ fn unknown_value_references_are_rejected() {
 #[test]
 fn wrong_base_types_are_rejected() {
     let d = ready(damper_fmu(), "types-d");
-    let (s, _) = d.get_integer(&[damper::K_D]);
+    let (s, _) = d.get_integer(&[damper::K_D()]);
     d.log.expect_error(s, "fmi2GetInteger(k_d)", &["fmi2GetInteger", "k_d"]);
-    let s = d.set_integer(&[damper::V_REL], &[1]);
+    let s = d.set_integer(&[damper::V_REL()], &[1]);
     d.log.expect_error(s, "fmi2SetInteger(v_rel)", &["fmi2SetInteger", "v_rel"]);
     let mut b = [0 as fmi2Boolean];
-    let s = unsafe { (d.api().fmi2GetBoolean)(d.c, [damper::V_REL].as_ptr(), 1, b.as_mut_ptr()) };
+    let s = unsafe { (d.api().fmi2GetBoolean)(d.c, [damper::V_REL()].as_ptr(), 1, b.as_mut_ptr()) };
     d.log.expect_error(s, "fmi2GetBoolean(v_rel)", &["fmi2GetBoolean", "v_rel"]);
-    let s = unsafe { (d.api().fmi2SetBoolean)(d.c, [damper::U].as_ptr(), 1, [1].as_ptr()) };
+    let s = unsafe { (d.api().fmi2SetBoolean)(d.c, [damper::U()].as_ptr(), 1, [1].as_ptr()) };
     d.log.expect_error(s, "fmi2SetBoolean(u)", &["fmi2SetBoolean", "u"]);
     // There are no String variables.
     let mut sv = [null::<fmi2Char>()];
@@ -170,16 +170,20 @@ fn wrong_base_types_are_rejected() {
     still_usable(&d);
 
     let c = ready(car_fmu(), "types-c");
-    let (s, _) = c.get_real(&[car::ROAD]);
+    let (s, _) = c.get_real(&[car::ROAD()]);
     c.log.expect_error(s, "fmi2GetReal(road)", &["fmi2GetReal", "road"]);
-    assert_eq!(c.integer(car::ROAD) as f64, car_fmu().start("road"), "road start value");
+    assert_eq!(c.integer(car::ROAD()) as f64, car_fmu().start("road"), "road start value");
     still_usable(&c);
 }
 
 #[test]
 fn non_finite_inputs_are_rejected() {
-    let cases: [(&'static raw::Fmu, u32, &str); 4] =
-        [(damper_fmu(), damper::V_REL, "v_rel"), (damper_fmu(), damper::U, "u"), (car_fmu(), car::F_D, "F_d"), (car_fmu(), car::Z_R, "z_r")];
+    let cases: [(&'static raw::Fmu, u32, &str); 4] = [
+        (damper_fmu(), damper::V_REL(), "v_rel"),
+        (damper_fmu(), damper::U(), "u"),
+        (car_fmu(), car::F_D(), "F_d"),
+        (car_fmu(), car::Z_R(), "z_r"),
+    ];
     for (fmu, vr, name) in cases {
         let i = ready(fmu, "nonfinite");
         i.set(&[vr], &[0.25]);
@@ -194,33 +198,33 @@ fn non_finite_inputs_are_rejected() {
     let i = Inst::new(damper_fmu(), "nonfinite-param");
     i.log.expect_ok(i.setup(0.0, None), "setup");
     i.log.expect_ok(i.enter_init(), "enter");
-    let s = i.set_real(&[damper::K_D], &[f64::NAN]);
+    let s = i.set_real(&[damper::K_D()], &[f64::NAN]);
     i.log.expect_error(s, "fmi2SetReal(k_d = NaN)", &["fmi2SetReal", "k_d", "NaN"]);
-    assert_eq!(i.real(damper::K_D), damper_fmu().start("k_d"));
+    assert_eq!(i.real(damper::K_D()), damper_fmu().start("k_d"));
 }
 
 // --- parameter ranges -----------------------------------------------------------------------
 
-/// (value reference, name, rejected values, accepted boundary values).
-type RangeCase = (u32, &'static str, &'static [f64], &'static [f64]);
+/// (name, rejected values, accepted boundary values).
+type RangeCase = (&'static str, &'static [f64], &'static [f64]);
 
 const DAMPER_RANGES: &[RangeCase] = &[
-    (damper::K_D, "k_d", &[-1.0, -1e-300], &[0.0, 1e6]),
-    (damper::K_WA, "k_wa", &[-0.5], &[0.0]),
-    (damper::K_WB, "k_wb", &[-2.0], &[0.0]),
-    (damper::RHO, "rho", &[-1.0, -0.001], &[0.0, 100.0]),
-    (damper::R_COIL, "R_coil", &[0.0, -1.0, -0.25], &[1e-9, 3.0]),
-    (damper::W_START, "w_start", &[2.0, -1.5, 1.0000000000000002], &[1.0, -1.0, 0.0]),
+    ("k_d", &[-1.0, -1e-300], &[0.0, 1e6]),
+    ("k_wa", &[-0.5], &[0.0]),
+    ("k_wb", &[-2.0], &[0.0]),
+    ("rho", &[-1.0, -0.001], &[0.0, 100.0]),
+    ("R_coil", &[0.0, -1.0, -0.25], &[1e-9, 3.0]),
+    ("w_start", &[2.0, -1.5, 1.0000000000000002], &[1.0, -1.0, 0.0]),
 ];
 
 const CAR_RANGES: &[RangeCase] = &[
-    (car::M_B, "m_b", &[0.0, -342.0, -3.5], &[1e-6, 400.0]),
-    (car::M_W, "m_w", &[0.0, -38.0], &[40.0]),
-    (car::K, "k", &[0.0, -12.5], &[1.0, 12500.0]),
-    (car::K_T, "k_t", &[0.0, -7.25], &[76000.0]),
-    (car::C_S, "c_s", &[-1.0], &[0.0, 2000.0]),
-    (car::BUMP_WIDTH, "bump_width", &[0.0, -0.5], &[0.25]),
-    (car::ROAD_FREQUENCY, "road_frequency", &[0.0, -1.0], &[2.0]),
+    ("m_b", &[0.0, -342.0, -3.5], &[1e-6, 400.0]),
+    ("m_w", &[0.0, -38.0], &[40.0]),
+    ("k", &[0.0, -12.5], &[1.0, 12500.0]),
+    ("k_t", &[0.0, -7.25], &[76000.0]),
+    ("c_s", &[-1.0], &[0.0, 2000.0]),
+    ("bump_width", &[0.0, -0.5], &[0.25]),
+    ("road_frequency", &[0.0, -1.0], &[2.0]),
 ];
 
 fn check_ranges(fmu: &'static raw::Fmu, cases: &[RangeCase], check_value_in_message: bool) {
@@ -232,7 +236,8 @@ fn check_ranges(fmu: &'static raw::Fmu, cases: &[RangeCase], check_value_in_mess
             i.log.expect_ok(i.setup(0.0, None), "setup");
             i.log.expect_ok(i.enter_init(), "enter");
         }
-        for &(vr, name, bad, good) in cases {
+        for &(name, bad, good) in cases {
+            let vr = vr::vr(&fmu.name, name);
             let before = if in_init { Some(i.real(vr)) } else { None };
             for &x in bad {
                 let s = i.set_real(&[vr], &[x]);
@@ -270,15 +275,15 @@ fn quarter_car_parameters_out_of_range_are_rejected() {
     let i = Inst::new(car_fmu(), "road-range");
     i.log.expect_ok(i.setup(0.0, None), "setup");
     i.log.expect_ok(i.enter_init(), "enter");
-    let road0 = i.integer(car::ROAD);
+    let road0 = i.integer(car::ROAD());
     for bad in [7, 4, -1, i32::MAX] {
-        let s = i.set_integer(&[car::ROAD], &[bad]);
+        let s = i.set_integer(&[car::ROAD()], &[bad]);
         i.log.expect_error(s, &format!("fmi2SetInteger(road = {bad})"), &["fmi2SetInteger", "road", &bad.to_string()]);
-        assert_eq!(i.integer(car::ROAD), road0, "road changed by a rejected value {bad}");
+        assert_eq!(i.integer(car::ROAD()), road0, "road changed by a rejected value {bad}");
     }
     for good in [0, 1, 2, 3] {
-        i.log.expect_ok(i.set_integer(&[car::ROAD], &[good]), &format!("road = {good}"));
-        assert_eq!(i.integer(car::ROAD), good);
+        i.log.expect_ok(i.set_integer(&[car::ROAD()], &[good]), &format!("road = {good}"));
+        assert_eq!(i.integer(car::ROAD()), good);
     }
     i.log.expect_ok(i.exit_init(), "exit");
     still_usable(&i);
@@ -289,41 +294,35 @@ fn a_rejected_multi_set_changes_nothing() {
     let i = Inst::new(damper_fmu(), "atomic");
     i.log.expect_ok(i.setup(0.0, None), "setup");
     i.log.expect_ok(i.enter_init(), "enter");
-    let s = i.set_real(&[damper::K_D, damper::RHO, damper::W_START], &[100.0, -1.0, 0.5]);
+    let s = i.set_real(&[damper::K_D(), damper::RHO(), damper::W_START()], &[100.0, -1.0, 0.5]);
     i.log.expect_error(s, "fmi2SetReal([k_d = 100, rho = -1, w_start = 0.5])", &["fmi2SetReal", "rho", "-1"]);
     let f = damper_fmu();
     let w0 = f.start("w_start");
-    assert_eq!(i.reals(&[damper::K_D, damper::RHO, damper::W_START, damper::W]), vec![f.start("k_d"), f.start("rho"), w0, w0]);
+    assert_eq!(i.reals(&[damper::K_D(), damper::RHO(), damper::W_START(), damper::W()]), vec![f.start("k_d"), f.start("rho"), w0, w0]);
 }
 
 // --- what may be set when -------------------------------------------------------------------
 
-/// (value reference, name, a valid value) of the fixed parameters.
-const DAMPER_FIXED: &[(u32, &str, f64)] = &[
-    (damper::K_D, "k_d", 600.0),
-    (damper::K_WA, "k_wa", 700.0),
-    (damper::K_WB, "k_wb", 650.0),
-    (damper::RHO, "rho", 12.0),
-    (damper::R_COIL, "R_coil", 1.5),
-    (damper::W_START, "w_start", 0.75),
-];
-const CAR_FIXED: &[(u32, &str, f64)] = &[
-    (car::M_B, "m_b", 300.0),
-    (car::M_W, "m_w", 40.0),
-    (car::K, "k", 13000.0),
-    (car::K_T, "k_t", 80000.0),
-    (car::C_S, "c_s", 10.0),
-    (car::BUMP_HEIGHT, "bump_height", 0.04),
-    (car::BUMP_START, "bump_start", 0.75),
-    (car::BUMP_WIDTH, "bump_width", 0.25),
-    (car::ROAD_FREQUENCY, "road_frequency", 2.5),
+/// (name, a valid value) of the fixed parameters.
+const DAMPER_FIXED: &[(&str, f64)] = &[("k_d", 600.0), ("k_wa", 700.0), ("k_wb", 650.0), ("rho", 12.0), ("R_coil", 1.5), ("w_start", 0.75)];
+const CAR_FIXED: &[(&str, f64)] = &[
+    ("m_b", 300.0),
+    ("m_w", 40.0),
+    ("k", 13000.0),
+    ("k_t", 80000.0),
+    ("c_s", 10.0),
+    ("bump_height", 0.04),
+    ("bump_start", 0.75),
+    ("bump_width", 0.25),
+    ("road_frequency", 2.5),
 ];
 
 fn fixed_parameters_after_init(check_value: bool) {
     for (fmu, fixed) in [(damper_fmu(), DAMPER_FIXED), (car_fmu(), CAR_FIXED)] {
         let i = ready(fmu, "fixed-after-init");
         i.step(0.0, 1e-3);
-        for &(vr, name, x) in fixed {
+        for &(name, x) in fixed {
+            let vr = vr::vr(&fmu.name, name);
             let before = i.real(vr);
             let s = i.set_real(&[vr], &[x]);
             let shown = x.to_string();
@@ -332,14 +331,14 @@ fn fixed_parameters_after_init(check_value: bool) {
             assert_eq!(i.real(vr), before, "{}: fixed parameter `{name}` changed after initialization", fmu.name);
         }
         if fmu.name == "quarter_car" {
-            let road0 = i.integer(car::ROAD);
-            let s = i.set_integer(&[car::ROAD], &[2]);
+            let road0 = i.integer(car::ROAD());
+            let s = i.set_integer(&[car::ROAD()], &[2]);
             let needles: &[&str] = if check_value { &["fmi2SetInteger", "road", "2"] } else { &["fmi2SetInteger", "road"] };
             i.log.expect_error(s, "fmi2SetInteger(road = 2) after initialization", needles);
-            assert_eq!(i.integer(car::ROAD), road0);
+            assert_eq!(i.integer(car::ROAD()), road0);
         }
         // Inputs can still be set.
-        let input = if fmu.name == "mr_damper" { damper::V_REL } else { car::F_D };
+        let input = if fmu.name == "mr_damper" { damper::V_REL() } else { car::F_D() };
         i.set(&[input], &[0.5]);
         still_usable(&i);
     }
@@ -357,17 +356,18 @@ fn fixed_parameter_rejection_names_the_value() {
 }
 
 fn check_outputs_cannot_be_set(check_value: bool) {
-    let d_out: &[(u32, &str)] = &[(damper::F, "F"), (damper::W, "w"), (damper::P_COIL, "P_coil"), (damper::E_DISSIPATED, "E_dissipated")];
+    let d_out: &[(u32, &str)] =
+        &[(damper::F(), "F"), (damper::W(), "w"), (damper::P_COIL(), "P_coil"), (damper::E_DISSIPATED(), "E_dissipated")];
     let c_out: &[(u32, &str)] = &[
-        (car::Z_B, "z_b"),
-        (car::Z_W, "z_w"),
-        (car::V_B, "v_b"),
-        (car::V_W, "v_w"),
-        (car::X_REL, "x_rel"),
-        (car::V_REL, "v_rel"),
-        (car::A_B, "a_b"),
-        (car::Z_R_USED, "z_r_used"),
-        (car::F_TYRE, "F_tyre"),
+        (car::Z_B(), "z_b"),
+        (car::Z_W(), "z_w"),
+        (car::V_B(), "v_b"),
+        (car::V_W(), "v_w"),
+        (car::X_REL(), "x_rel"),
+        (car::V_REL(), "v_rel"),
+        (car::A_B(), "a_b"),
+        (car::Z_R_USED(), "z_r_used"),
+        (car::F_TYRE(), "F_tyre"),
     ];
     for (fmu, outs) in [(damper_fmu(), d_out), (car_fmu(), c_out)] {
         // In Instantiated, Initialization Mode and StepComplete.
@@ -411,8 +411,8 @@ fn output_rejection_names_the_value() {
 #[test]
 fn wrong_call_order_is_rejected_and_the_instance_stays_usable() {
     for fmu in both() {
-        let out = if fmu.name == "mr_damper" { damper::F } else { car::Z_B };
-        let input = if fmu.name == "mr_damper" { damper::V_REL } else { car::F_D };
+        let out = if fmu.name == "mr_damper" { damper::F() } else { car::Z_B() };
+        let input = if fmu.name == "mr_damper" { damper::V_REL() } else { car::F_D() };
         let i = Inst::new(fmu, "order");
         // Instantiated
         i.log.expect_error(i.do_step(0.0, 1e-3), "fmi2DoStep in Instantiated", &["fmi2DoStep", "Instantiated"]);
@@ -481,7 +481,11 @@ fn communication_point_mismatch_is_rejected_and_tiny_drift_tolerated() {
         for cur in [0.2, 0.0, 0.1 + 1e-6] {
             let s = i.do_step(cur, 0.1);
             let shown = cur.to_string();
-            i.log.expect_error(s, &format!("{}: fmi2DoStep(current = {cur}) at t = 0.1", fmu.name), &["fmi2DoStep", "currentCommunicationPoint", &shown]);
+            i.log.expect_error(
+                s,
+                &format!("{}: fmi2DoStep(current = {cur}) at t = 0.1", fmu.name),
+                &["fmi2DoStep", "currentCommunicationPoint", &shown],
+            );
             assert_eq!(i.time(), 0.1, "time changed by a rejected step");
         }
         // Rounding drift of the master's clock (1e-12) is accepted, either side.
@@ -550,7 +554,10 @@ fn null_arrays_with_zero_length_are_accepted() {
             i.log.expect_ok((a.fmi2SetDebugLogging)(i.c, fmi2False, 0, null()), "fmi2SetDebugLogging(off, 0, NULL)");
             i.log.expect_ok((a.fmi2SetRealInputDerivatives)(i.c, null(), 0, null(), null()), "fmi2SetRealInputDerivatives(n = 0)");
             i.log.expect_ok((a.fmi2GetRealOutputDerivatives)(i.c, null(), 0, null(), null_mut()), "fmi2GetRealOutputDerivatives(n = 0)");
-            i.log.expect_ok((a.fmi2GetDirectionalDerivative)(i.c, null(), 0, null(), 0, null(), null_mut()), "fmi2GetDirectionalDerivative(n = 0)");
+            i.log.expect_ok(
+                (a.fmi2GetDirectionalDerivative)(i.c, null(), 0, null(), 0, null(), null_mut()),
+                "fmi2GetDirectionalDerivative(n = 0)",
+            );
         }
         still_usable(&i);
     }
@@ -567,28 +574,92 @@ fn null_arrays_with_nonzero_length_are_rejected() {
         let mut b = [0 as fmi2Boolean];
         let mut s_ = [null::<fmi2Char>()];
         unsafe {
-            i.log.expect_error((a.fmi2GetReal)(i.c, null(), 1, r.as_mut_ptr()), "fmi2GetReal(vr NULL, 1)", &["fmi2GetReal", "vr", "NULL", "1"]);
-            i.log.expect_error((a.fmi2GetReal)(i.c, vr.as_ptr(), 1, null_mut()), "fmi2GetReal(value NULL, 1)", &["fmi2GetReal", "value", "NULL", "1"]);
+            i.log.expect_error(
+                (a.fmi2GetReal)(i.c, null(), 1, r.as_mut_ptr()),
+                "fmi2GetReal(vr NULL, 1)",
+                &["fmi2GetReal", "vr", "NULL", "1"],
+            );
+            i.log.expect_error(
+                (a.fmi2GetReal)(i.c, vr.as_ptr(), 1, null_mut()),
+                "fmi2GetReal(value NULL, 1)",
+                &["fmi2GetReal", "value", "NULL", "1"],
+            );
             i.log.expect_error((a.fmi2SetReal)(i.c, null(), 1, r.as_ptr()), "fmi2SetReal(vr NULL, 1)", &["fmi2SetReal", "vr", "NULL", "1"]);
-            i.log.expect_error((a.fmi2SetReal)(i.c, vr.as_ptr(), 1, null()), "fmi2SetReal(value NULL, 1)", &["fmi2SetReal", "value", "NULL", "1"]);
-            i.log.expect_error((a.fmi2GetInteger)(i.c, null(), 2, n.as_mut_ptr()), "fmi2GetInteger(vr NULL, 2)", &["fmi2GetInteger", "vr", "NULL", "2"]);
-            i.log.expect_error((a.fmi2SetInteger)(i.c, vr.as_ptr(), 1, null()), "fmi2SetInteger(value NULL)", &["fmi2SetInteger", "value", "NULL"]);
-            i.log.expect_error((a.fmi2GetBoolean)(i.c, null(), 1, b.as_mut_ptr()), "fmi2GetBoolean(vr NULL)", &["fmi2GetBoolean", "vr", "NULL"]);
-            i.log.expect_error((a.fmi2SetBoolean)(i.c, vr.as_ptr(), 1, null()), "fmi2SetBoolean(value NULL)", &["fmi2SetBoolean", "value", "NULL"]);
-            i.log.expect_error((a.fmi2GetString)(i.c, null(), 1, s_.as_mut_ptr()), "fmi2GetString(vr NULL)", &["fmi2GetString", "vr", "NULL"]);
-            i.log.expect_error((a.fmi2SetString)(i.c, vr.as_ptr(), 1, null()), "fmi2SetString(value NULL)", &["fmi2SetString", "value", "NULL"]);
-            i.log.expect_error((a.fmi2SetDebugLogging)(i.c, fmi2True, 2, null()), "fmi2SetDebugLogging(categories NULL, 2)", &["fmi2SetDebugLogging", "categories", "NULL", "2"]);
-            i.log.expect_error((a.fmi2GetStatus)(i.c, fmi2DoStepStatus, null_mut()), "fmi2GetStatus(value NULL)", &["fmi2GetStatus", "value", "NULL"]);
-            i.log.expect_error((a.fmi2GetRealStatus)(i.c, fmi2LastSuccessfulTime, null_mut()), "fmi2GetRealStatus(value NULL)", &["fmi2GetRealStatus", "value", "NULL"]);
-            i.log.expect_error((a.fmi2GetBooleanStatus)(i.c, fmi2Terminated, null_mut()), "fmi2GetBooleanStatus(value NULL)", &["fmi2GetBooleanStatus", "value", "NULL"]);
+            i.log.expect_error(
+                (a.fmi2SetReal)(i.c, vr.as_ptr(), 1, null()),
+                "fmi2SetReal(value NULL, 1)",
+                &["fmi2SetReal", "value", "NULL", "1"],
+            );
+            i.log.expect_error(
+                (a.fmi2GetInteger)(i.c, null(), 2, n.as_mut_ptr()),
+                "fmi2GetInteger(vr NULL, 2)",
+                &["fmi2GetInteger", "vr", "NULL", "2"],
+            );
+            i.log.expect_error(
+                (a.fmi2SetInteger)(i.c, vr.as_ptr(), 1, null()),
+                "fmi2SetInteger(value NULL)",
+                &["fmi2SetInteger", "value", "NULL"],
+            );
+            i.log.expect_error(
+                (a.fmi2GetBoolean)(i.c, null(), 1, b.as_mut_ptr()),
+                "fmi2GetBoolean(vr NULL)",
+                &["fmi2GetBoolean", "vr", "NULL"],
+            );
+            i.log.expect_error(
+                (a.fmi2SetBoolean)(i.c, vr.as_ptr(), 1, null()),
+                "fmi2SetBoolean(value NULL)",
+                &["fmi2SetBoolean", "value", "NULL"],
+            );
+            i.log.expect_error(
+                (a.fmi2GetString)(i.c, null(), 1, s_.as_mut_ptr()),
+                "fmi2GetString(vr NULL)",
+                &["fmi2GetString", "vr", "NULL"],
+            );
+            i.log.expect_error(
+                (a.fmi2SetString)(i.c, vr.as_ptr(), 1, null()),
+                "fmi2SetString(value NULL)",
+                &["fmi2SetString", "value", "NULL"],
+            );
+            i.log.expect_error(
+                (a.fmi2SetDebugLogging)(i.c, fmi2True, 2, null()),
+                "fmi2SetDebugLogging(categories NULL, 2)",
+                &["fmi2SetDebugLogging", "categories", "NULL", "2"],
+            );
+            i.log.expect_error(
+                (a.fmi2GetStatus)(i.c, fmi2DoStepStatus, null_mut()),
+                "fmi2GetStatus(value NULL)",
+                &["fmi2GetStatus", "value", "NULL"],
+            );
+            i.log.expect_error(
+                (a.fmi2GetRealStatus)(i.c, fmi2LastSuccessfulTime, null_mut()),
+                "fmi2GetRealStatus(value NULL)",
+                &["fmi2GetRealStatus", "value", "NULL"],
+            );
+            i.log.expect_error(
+                (a.fmi2GetBooleanStatus)(i.c, fmi2Terminated, null_mut()),
+                "fmi2GetBooleanStatus(value NULL)",
+                &["fmi2GetBooleanStatus", "value", "NULL"],
+            );
             i.log.expect_error((a.fmi2GetFMUstate)(i.c, null_mut()), "fmi2GetFMUstate(NULL)", &["fmi2GetFMUstate", "FMUstate", "NULL"]);
             i.log.expect_error((a.fmi2SetFMUstate)(i.c, null_mut()), "fmi2SetFMUstate(NULL)", &["fmi2SetFMUstate", "FMUstate", "NULL"]);
             let mut slot: fmi2FMUstate = null_mut();
-            i.log.expect_error((a.fmi2DeSerializeFMUstate)(i.c, null(), 16, &mut slot), "fmi2DeSerializeFMUstate(NULL, 16)", &["fmi2DeSerializeFMUstate", "serializedState", "NULL", "16"]);
+            i.log.expect_error(
+                (a.fmi2DeSerializeFMUstate)(i.c, null(), 16, &mut slot),
+                "fmi2DeSerializeFMUstate(NULL, 16)",
+                &["fmi2DeSerializeFMUstate", "serializedState", "NULL", "16"],
+            );
             assert!(slot.is_null());
             let state = i.get_state();
-            i.log.expect_error((a.fmi2SerializedFMUstateSize)(i.c, state, null_mut()), "fmi2SerializedFMUstateSize(size NULL)", &["fmi2SerializedFMUstateSize", "size", "NULL"]);
-            i.log.expect_error((a.fmi2SerializeFMUstate)(i.c, state, null_mut(), 100_000), "fmi2SerializeFMUstate(NULL buffer)", &["fmi2SerializeFMUstate", "serializedState", "NULL"]);
+            i.log.expect_error(
+                (a.fmi2SerializedFMUstateSize)(i.c, state, null_mut()),
+                "fmi2SerializedFMUstateSize(size NULL)",
+                &["fmi2SerializedFMUstateSize", "size", "NULL"],
+            );
+            i.log.expect_error(
+                (a.fmi2SerializeFMUstate)(i.c, state, null_mut(), 100_000),
+                "fmi2SerializeFMUstate(NULL buffer)",
+                &["fmi2SerializeFMUstate", "serializedState", "NULL"],
+            );
         }
         assert!(r[0] == 0.0 && n[0] == 0 && b[0] == 0);
         still_usable(&i);
@@ -749,25 +820,25 @@ fn status_functions() {
 #[test]
 fn a_failing_step_enters_the_error_state_and_reset_or_set_fmu_state_recover() {
     let i = ready(damper_fmu(), "step-failure");
-    i.set(&[damper::V_REL], &[0.1]);
+    i.set(&[damper::V_REL()], &[0.1]);
     i.step(0.0, 1e-3);
     let saved = i.get_state();
     // |v_rel| = 1e200 is finite, but k_d v^2 h (the dissipated energy) overflows.
-    i.set(&[damper::V_REL], &[1e200]);
+    i.set(&[damper::V_REL()], &[1e200]);
     let s = i.do_step(1e-3, 1e-3);
     i.log.expect_error(s, "fmi2DoStep with an overflowing energy", &["fmi2DoStep", "Error"]);
     // Error state: no more steps, no terminate, but outputs readable.
     i.log.expect_error(i.do_step(2e-3, 1e-3), "fmi2DoStep in Error", &["fmi2DoStep", "Error"]);
     i.log.expect_error(i.terminate(), "fmi2Terminate in Error", &["fmi2Terminate", "Error"]);
-    let (s, _) = i.get_real(&[damper::F]);
+    let (s, _) = i.get_real(&[damper::F()]);
     i.log.expect_ok(s, "fmi2GetReal in Error");
     // fmi2SetFMUstate recovers: back to StepComplete at 1e-3.
     i.log.expect_ok(i.set_state(saved), "fmi2SetFMUstate in Error");
     assert_eq!(i.time(), 1e-3);
-    assert_eq!(i.real(damper::V_REL), 0.1);
+    assert_eq!(i.real(damper::V_REL()), 0.1);
     i.step(1e-3, 1e-3);
     // Fail again; fmi2Reset recovers too.
-    i.set(&[damper::V_REL], &[-1e200]);
+    i.set(&[damper::V_REL()], &[-1e200]);
     let s = i.do_step(2e-3, 1e-3);
     i.log.expect_error(s, "second failing step", &["fmi2DoStep"]);
     i.log.expect_ok(i.reset(), "fmi2Reset in Error");

@@ -51,16 +51,8 @@ const REQUIRED: &[&str] = &[
 ];
 
 /// Shared objects a portable linux64 FMU may depend on (glibc and the GCC runtime).
-const ALLOWED_NEEDED: &[&str] = &[
-    "libc.so.6",
-    "libm.so.6",
-    "libgcc_s.so.1",
-    "libpthread.so.0",
-    "libdl.so.2",
-    "librt.so.1",
-    "libutil.so.1",
-    "ld-linux-x86-64.so.2",
-];
+const ALLOWED_NEEDED: &[&str] =
+    &["libc.so.6", "libm.so.6", "libgcc_s.so.1", "libpthread.so.0", "libdl.so.2", "librt.so.1", "libutil.so.1", "ld-linux-x86-64.so.2"];
 
 /// `(symbol type, name)` of every defined dynamic symbol.
 fn defined_dynamic_symbols(so: &std::path::Path) -> Vec<(String, String)> {
@@ -167,7 +159,10 @@ fn check_needed(name: &str) {
         .collect();
     assert!(!needed.is_empty(), "{name}: no NEEDED entries parsed from:\n{text}");
     for n in &needed {
-        assert!(ALLOWED_NEEDED.contains(&n.as_str()), "{name}: the shared library needs `{n}`, not part of the C runtime (NEEDED: {needed:?})");
+        assert!(
+            ALLOWED_NEEDED.contains(&n.as_str()),
+            "{name}: the shared library needs `{n}`, not part of the C runtime (NEEDED: {needed:?})"
+        );
     }
     // No RPATH/RUNPATH pointing into the build machine.
     assert!(!text.contains("(RPATH)") && !text.contains("(RUNPATH)"), "{name}: the shared library has an RPATH/RUNPATH:\n{text}");

@@ -4,11 +4,11 @@
 
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiStatus;
+use integration_tests::assert_bits_eq;
 use integration_tests::fmi2_export::types::*;
 use integration_tests::importer::{init, instantiate, reals, set};
 use integration_tests::raw::{self, Inst};
 use integration_tests::vr::{car, damper};
-use integration_tests::assert_bits_eq;
 use std::f64::consts::TAU;
 use std::path::PathBuf;
 use std::process::Command;
@@ -23,14 +23,14 @@ const NAMES: [&str; 2] = ["mr_damper", "quarter_car"];
 fn inputs(name: &str, i: usize) -> (Vec<u32>, Vec<f64>) {
     let t = i as f64 * H;
     if name == "mr_damper" {
-        (vec![damper::V_REL, damper::U], vec![0.15 * (TAU * 1.5 * t).sin() + 0.02, 1.0 + 0.5 * (TAU * t).sin()])
+        (vec![damper::V_REL(), damper::U()], vec![0.15 * (TAU * 1.5 * t).sin() + 0.02, 1.0 + 0.5 * (TAU * t).sin()])
     } else {
-        (vec![car::F_D], vec![80.0 * (TAU * 3.0 * t).sin()])
+        (vec![car::F_D()], vec![80.0 * (TAU * 3.0 * t).sin()])
     }
 }
 
 fn outputs(name: &str) -> &'static [u32] {
-    if name == "mr_damper" { damper::OUTPUTS } else { car::OUTPUTS }
+    if name == "mr_damper" { damper::OUTPUTS() } else { car::OUTPUTS() }
 }
 
 /// Steps `from..to` through the fmi crate; every output after each step.
@@ -227,7 +227,11 @@ fn corrupted_serialized_states_are_rejected_and_change_nothing() {
             assert!(slot.is_null(), "{name}: {what}: a rejected deserialization returned a state");
             // Into an existing state: rejected, the state keeps its content.
             let s = victim.deserialize_into(bad, &mut existing);
-            victim.log.expect_error(s, &format!("{name}: fmi2DeSerializeFMUstate of {what} into an existing state"), &["fmi2DeSerializeFMUstate"]);
+            victim.log.expect_error(
+                s,
+                &format!("{name}: fmi2DeSerializeFMUstate of {what} into an existing state"),
+                &["fmi2DeSerializeFMUstate"],
+            );
             assert_eq!(existing, existing_ptr, "{name}: {what}: the existing state pointer was replaced");
         }
         // The instance is unchanged ...
@@ -240,15 +244,28 @@ fn corrupted_serialized_states_are_rejected_and_change_nothing() {
         let reference = Inst::new(fmu, "corrupt-reference");
         reference.init(0.0, None);
         run_raw(name, &reference, 0, 50);
-        assert_bits_eq(&run_raw(name, &victim, 50, 400), &run_raw(name, &reference, 50, 400), &format!("{name}: continuation after rejected deserializations"));
+        assert_bits_eq(
+            &run_raw(name, &victim, 50, 400),
+            &run_raw(name, &reference, 50, 400),
+            &format!("{name}: continuation after rejected deserializations"),
+        );
         // Positive control: the genuine bytes are accepted.
         let mut good: fmi2FMUstate = null_mut();
         victim.log.expect_ok(victim.deserialize_into(&bytes, &mut good), "genuine bytes");
         victim.log.expect_ok(victim.set_state(good), "set genuine state");
         assert_eq!(victim.time().to_bits(), t_state.to_bits(), "{name}: time of the genuine state");
-        assert_bits_eq(&run_raw(name, &victim, N1, N1 + 100), &run_raw(name, &src, N1, N1 + 100), &format!("{name}: genuine state continuation"));
+        assert_bits_eq(
+            &run_raw(name, &victim, N1, N1 + 100),
+            &run_raw(name, &src, N1, N1 + 100),
+            &format!("{name}: genuine state continuation"),
+        );
         // Every rejection said why.
-        let n_err = victim.log.all().iter().filter(|m| m.level == log::Level::Error && m.message.len() > "fmi2DeSerializeFMUstate: ".len() + 10).count();
+        let n_err = victim
+            .log
+            .all()
+            .iter()
+            .filter(|m| m.level == log::Level::Error && m.message.len() > "fmi2DeSerializeFMUstate: ".len() + 10)
+            .count();
         assert!(n_err >= 2 * cases.len(), "{name}: {n_err} explanatory error messages for {} rejections", 2 * cases.len());
     }
 }
@@ -439,27 +456,27 @@ fn serialize_checks_the_buffer_size() {
     }
 }
 
-/// Finding (see the report): a state whose bytes were crafted with a valid checksum is restored
-/// without any check of its content, bypassing the range checks every fmi2SetReal applies
-/// (here R_coil = 0, w = 5 with |w| <= 1 documented, time = NaN). Ignored until the FMU
-/// validates deserialized states; run with `--ignored`.
-#[test]
-#[ignore = "finding: deserialized FMU-state content is not range-checked"]
+/// A state whose bytes were crafted with a valid checksum must still pass the range checks
+/// every fmi2SetReal applies (here R_coil = 0 and w = 5, with |w| <= 1).
 fn crafted_state_content_is_range_checked() {
     let i = Inst::new(raw::load("mr_damper"), "crafted-content");
     i.init(0.0, None);
     let bytes = i.serialize(i.get_state());
     let (_, _, _, p) = layout(&bytes);
     // bincode of Snapshot<MrDamper> (init(0, None)): state u32, time, start_time, stop_time
-    // None (1 byte), tolerance None (1 byte), k_d, k_wa, k_wb, rho, R_coil, w_start, v_rel, u,
-    // w, energy.
-    let at = |field: usize| p + 22 + 8 * field;
+    // None (1 byte), tolerance None (1 byte), k_d, k_wa, k_wb, rho, voltage_law (u32),
+    // R_coil, w_start, v_rel, u, w, energy.
+    let at = |field: usize| p + 22 + 8 * field + if field >= 4 { 4 } else { 0 };
     let mut body = bytes[..bytes.len() - 8].to_vec();
     assert_eq!(&body[at(4)..at(5)], &1.0f64.to_le_bytes(), "layout assumption: R_coil = 1 at field 4");
     body[at(4)..at(5)].copy_from_slice(&0.0f64.to_le_bytes());
     body[at(8)..at(9)].copy_from_slice(&5.0f64.to_le_bytes());
-    let bad = seal(body);
+    let bad = seal(body.clone());
     let mut slot: fmi2FMUstate = null_mut();
     let s = i.deserialize_into(&bad, &mut slot);
-    i.log.expect_error(s, "deserialize a state with R_coil = 0 and w = 5", &["fmi2DeSerializeFMUstate"]);
+    i.log.expect_error(s, "deserialize a state with R_coil = 0 and w = 5", &["fmi2DeSerializeFMUstate", "R_coil"]);
+    // w = 5 alone (R_coil restored) is caught by the model's own check.
+    body[at(4)..at(5)].copy_from_slice(&1.0f64.to_le_bytes());
+    let s = i.deserialize_into(&seal(body), &mut slot);
+    i.log.expect_error(s, "deserialize a state with w = 5", &["fmi2DeSerializeFMUstate", "w = 5"]);
 }

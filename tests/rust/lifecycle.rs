@@ -32,9 +32,9 @@ fn run_damper(inst: &mut InstanceCS, u: f64) -> Vec<f64> {
     let mut out = Vec::with_capacity(4 * N);
     for i in 0..N {
         let t = i as f64 * H;
-        set(inst, &[damper::V_REL, damper::U], &[v_rel_at(t), u]);
+        set(inst, &[damper::V_REL(), damper::U()], &[v_rel_at(t), u]);
         inst.do_step(t, H, true).unwrap_or_else(|e| panic!("fmi2DoStep at t = {t}: {e}"));
-        out.extend(reals(inst, &[damper::F, damper::W, damper::P_COIL, damper::E_DISSIPATED]));
+        out.extend(reals(inst, &[damper::F(), damper::W(), damper::P_COIL(), damper::E_DISSIPATED()]));
     }
     out
 }
@@ -44,11 +44,11 @@ fn damper_full_lifecycle() {
     let (mut inst, name) = instantiate("mr_damper", "lifecycle-damper");
     assert_eq!(Common::get_version(&inst), "2.0");
     assert_eq!(Common::get_types_platform(&inst), "default");
-    let params = [(damper::K_D, 600.0), (damper::R_COIL, 2.0), (damper::W_START, -0.25)];
+    let params = [(damper::K_D(), 600.0), (damper::R_COIL(), 2.0), (damper::W_START(), -0.25)];
     init_damper(&mut inst, &params);
     // After initialization, before any step: w = w_start, no energy yet.
-    assert_eq!(real(&mut inst, damper::W), -0.25);
-    assert_eq!(real(&mut inst, damper::E_DISSIPATED), 0.0);
+    assert_eq!(real(&mut inst, damper::W()), -0.25);
+    assert_eq!(real(&mut inst, damper::E_DISSIPATED()), 0.0);
     let first = run_damper(&mut inst, 1.5);
     assert_rel(inst.last_successful_time().expect("fmi2GetRealStatus"), 1.0, 1e-12, "last successful time after 1000 x 1 ms");
     for (i, c) in first.chunks(4).enumerate() {
@@ -63,15 +63,15 @@ fn damper_full_lifecycle() {
     assert!(e_end > 12.0, "E_dissipated after 2 cycles = {e_end} J, expected > 12 J (viscous part alone)");
     Common::terminate(&mut inst).expect("fmi2Terminate");
     // Outputs stay readable after fmi2Terminate.
-    assert_eq!(real(&mut inst, damper::E_DISSIPATED).to_bits(), e_end.to_bits());
+    assert_eq!(real(&mut inst, damper::E_DISSIPATED()).to_bits(), e_end.to_bits());
     Common::reset(&mut inst).expect("fmi2Reset");
     // After reset the start values are back (read in Initialization Mode).
     Common::setup_experiment(&mut inst, None, 0.0, None).unwrap();
     Common::enter_initialization_mode(&mut inst).unwrap();
-    for (vr, var) in [(damper::K_D, "k_d"), (damper::R_COIL, "R_coil"), (damper::W_START, "w_start")] {
+    for (vr, var) in [(damper::K_D(), "k_d"), (damper::R_COIL(), "R_coil"), (damper::W_START(), "w_start")] {
         assert_eq!(real(&mut inst, vr), importer::start_value("mr_damper", var), "`{var}` after fmi2Reset is not its start value");
     }
-    assert_eq!(real(&mut inst, damper::W), importer::start_value("mr_damper", "w_start"), "w after fmi2Reset");
+    assert_eq!(real(&mut inst, damper::W()), importer::start_value("mr_damper", "w_start"), "w after fmi2Reset");
     Common::reset(&mut inst).expect("fmi2Reset from Initialization Mode");
     init_damper(&mut inst, &params);
     let second = run_damper(&mut inst, 1.5);
@@ -88,18 +88,18 @@ fn init_car(inst: &mut InstanceCS, reals_: &[(u32, f64)], road: i32) {
     for &(vr, v) in reals_ {
         set(inst, &[vr], &[v]);
     }
-    Common::set_integer(inst, &[car::ROAD], &[road]).expect("fmi2SetInteger(road)");
+    Common::set_integer(inst, &[car::ROAD()], &[road]).expect("fmi2SetInteger(road)");
     Common::exit_initialization_mode(inst).expect("fmi2ExitInitializationMode");
 }
 
 /// N steps with F_d = f_d; returns every Real output after each step.
 fn run_car(inst: &mut InstanceCS, f_d: impl Fn(f64) -> f64) -> Vec<f64> {
-    let mut out = Vec::with_capacity(car::OUTPUTS.len() * N);
+    let mut out = Vec::with_capacity(car::OUTPUTS().len() * N);
     for i in 0..N {
         let t = i as f64 * H;
-        set(inst, &[car::F_D], &[f_d(t)]);
+        set(inst, &[car::F_D()], &[f_d(t)]);
         inst.do_step(t, H, true).unwrap_or_else(|e| panic!("fmi2DoStep at t = {t}: {e}"));
-        out.extend(reals(inst, car::OUTPUTS));
+        out.extend(reals(inst, car::OUTPUTS()));
     }
     out
 }
@@ -109,35 +109,35 @@ fn quarter_car_full_lifecycle() {
     let (mut inst, name) = instantiate("quarter_car", "lifecycle-car");
     // Passive suspension, default square bump (0.05 m from 0.5 s to 1.0 s).
     let params = [
-        (car::M_B, 342.0),
-        (car::M_W, 38.0),
-        (car::K, 12500.0),
-        (car::K_T, 76000.0),
-        (car::C_S, 1500.0),
-        (car::BUMP_START, 0.5),
-        (car::BUMP_WIDTH, 0.5),
-        (car::BUMP_HEIGHT, 0.05),
+        (car::M_B(), 342.0),
+        (car::M_W(), 38.0),
+        (car::K(), 12500.0),
+        (car::K_T(), 76000.0),
+        (car::C_S(), 1500.0),
+        (car::BUMP_START(), 0.5),
+        (car::BUMP_WIDTH(), 0.5),
+        (car::BUMP_HEIGHT(), 0.05),
     ];
     init_car(&mut inst, &params, car::ROAD_BUMP);
-    for vr in car::STATES {
+    for vr in car::STATES() {
         assert_eq!(real(&mut inst, *vr), 0.0, "state {vr} at the start (static equilibrium)");
     }
     let first = run_car(&mut inst, |_| 0.0);
-    let n_out = car::OUTPUTS.len();
-    let col = |vr: u32| car::OUTPUTS.iter().position(|&v| v == vr).unwrap();
+    let n_out = car::OUTPUTS().len();
+    let col = |vr: u32| car::OUTPUTS().iter().position(|&v| v == vr).unwrap();
     let mut z_b_max: f64 = 0.0;
     for (i, c) in first.chunks(n_out).enumerate() {
         let t = (i + 1) as f64 * H;
         assert!(c.iter().all(|x| x.is_finite()), "t = {t}: non-finite output {c:?}");
-        let (z_b, z_w, v_b, v_w) = (c[col(car::Z_B)], c[col(car::Z_W)], c[col(car::V_B)], c[col(car::V_W)]);
-        assert_eq!(c[col(car::X_REL)], z_b - z_w, "t = {t}: x_rel = z_b - z_w");
-        assert_eq!(c[col(car::V_REL)], v_b - v_w, "t = {t}: v_rel = v_b - v_w");
+        let (z_b, z_w, v_b, v_w) = (c[col(car::Z_B())], c[col(car::Z_W())], c[col(car::V_B())], c[col(car::V_W())]);
+        assert_eq!(c[col(car::X_REL())], z_b - z_w, "t = {t}: x_rel = z_b - z_w");
+        assert_eq!(c[col(car::V_REL())], v_b - v_w, "t = {t}: v_rel = v_b - v_w");
         // The road, away from the edges (on an edge the communication point may sit a few ulps
         // either side).
         if (t - 0.5).abs() > 1e-9 && (t - 1.0).abs() > 1e-9 {
             let expected = if (0.5..1.0).contains(&t) { 0.05 } else { 0.0 };
-            assert_eq!(c[col(car::Z_R_USED)], expected, "t = {t}: z_r_used");
-            assert_rel(c[col(car::F_TYRE)], 76000.0 * (expected - z_w), 1e-12, &format!("t = {t}: F_tyre = k_t (z_r - z_w)"));
+            assert_eq!(c[col(car::Z_R_USED())], expected, "t = {t}: z_r_used");
+            assert_rel(c[col(car::F_TYRE())], 76000.0 * (expected - z_w), 1e-12, &format!("t = {t}: F_tyre = k_t (z_r - z_w)"));
         }
         if t < 0.5 - 1e-9 {
             assert_eq!(z_b, 0.0, "t = {t}: the body moves before the bump");
@@ -160,8 +160,8 @@ fn quarter_car_full_lifecycle() {
 /// bit) to a run of the same configuration alone.
 #[test]
 fn two_damper_instances_are_independent() {
-    let pa = [(damper::K_D, 500.0)];
-    let pb = [(damper::K_D, 1200.0), (damper::K_WA, 300.0), (damper::RHO, 40.0), (damper::W_START, 0.3)];
+    let pa = [(damper::K_D(), 500.0)];
+    let pb = [(damper::K_D(), 1200.0), (damper::K_WA(), 300.0), (damper::RHO(), 40.0), (damper::W_START(), 0.3)];
     let (mut a, _) = instantiate("mr_damper", "side-a");
     let (mut b, _) = instantiate("mr_damper", "side-b");
     init_damper(&mut a, &pa);
@@ -170,12 +170,12 @@ fn two_damper_instances_are_independent() {
     let mut tb = Vec::new();
     for i in 0..N {
         let t = i as f64 * H;
-        set(&mut a, &[damper::V_REL, damper::U], &[v_rel_at(t), 0.5]);
-        set(&mut b, &[damper::V_REL, damper::U], &[-0.5 * v_rel_at(t), 2.0]);
+        set(&mut a, &[damper::V_REL(), damper::U()], &[v_rel_at(t), 0.5]);
+        set(&mut b, &[damper::V_REL(), damper::U()], &[-0.5 * v_rel_at(t), 2.0]);
         a.do_step(t, H, true).unwrap();
         b.do_step(t, H, true).unwrap();
-        ta.extend(reals(&mut a, &[damper::F, damper::W, damper::P_COIL, damper::E_DISSIPATED]));
-        tb.extend(reals(&mut b, &[damper::F, damper::W, damper::P_COIL, damper::E_DISSIPATED]));
+        ta.extend(reals(&mut a, &[damper::F(), damper::W(), damper::P_COIL(), damper::E_DISSIPATED()]));
+        tb.extend(reals(&mut b, &[damper::F(), damper::W(), damper::P_COIL(), damper::E_DISSIPATED()]));
     }
     drop(b);
     drop(a);
@@ -185,9 +185,9 @@ fn two_damper_instances_are_independent() {
         let mut tr = Vec::new();
         for i in 0..N {
             let t = i as f64 * H;
-            set(&mut x, &[damper::V_REL, damper::U], &[scale * v_rel_at(t), u]);
+            set(&mut x, &[damper::V_REL(), damper::U()], &[scale * v_rel_at(t), u]);
             x.do_step(t, H, true).unwrap();
-            tr.extend(reals(&mut x, &[damper::F, damper::W, damper::P_COIL, damper::E_DISSIPATED]));
+            tr.extend(reals(&mut x, &[damper::F(), damper::W(), damper::P_COIL(), damper::E_DISSIPATED()]));
         }
         tr
     };
@@ -199,8 +199,8 @@ fn two_damper_instances_are_independent() {
 /// Two quarter cars (different masses and roads) side by side, each equal to a run alone.
 #[test]
 fn two_quarter_car_instances_are_independent() {
-    let pa: [(u32, f64); 1] = [(car::C_S, 1000.0)];
-    let pb: [(u32, f64); 4] = [(car::M_B, 250.0), (car::K, 20000.0), (car::BUMP_START, 0.1), (car::BUMP_HEIGHT, -0.03)];
+    let pa: [(u32, f64); 1] = [(car::C_S(), 1000.0)];
+    let pb: [(u32, f64); 4] = [(car::M_B(), 250.0), (car::K(), 20000.0), (car::BUMP_START(), 0.1), (car::BUMP_HEIGHT(), -0.03)];
     let (mut a, _) = instantiate("quarter_car", "side-car-a");
     let (mut b, _) = instantiate("quarter_car", "side-car-b");
     init_car(&mut a, &pa, car::ROAD_BUMP);
@@ -208,12 +208,12 @@ fn two_quarter_car_instances_are_independent() {
     let (mut ta, mut tb) = (Vec::new(), Vec::new());
     for i in 0..N {
         let t = i as f64 * H;
-        set(&mut a, &[car::F_D], &[0.0]);
-        set(&mut b, &[car::F_D], &[50.0 * (TAU * t).sin()]);
+        set(&mut a, &[car::F_D()], &[0.0]);
+        set(&mut b, &[car::F_D()], &[50.0 * (TAU * t).sin()]);
         a.do_step(t, H, true).unwrap();
         b.do_step(t, H, true).unwrap();
-        ta.extend(reals(&mut a, car::OUTPUTS));
-        tb.extend(reals(&mut b, car::OUTPUTS));
+        ta.extend(reals(&mut a, car::OUTPUTS()));
+        tb.extend(reals(&mut b, car::OUTPUTS()));
     }
     drop((a, b));
     let alone = |p: &[(u32, f64)], road: i32, f: &dyn Fn(f64) -> f64| {
@@ -225,8 +225,10 @@ fn two_quarter_car_instances_are_independent() {
     assert_bits_eq(&tb, &alone(&pb, car::ROAD_STEP, &|t| 50.0 * (TAU * t).sin()), "car B side by side vs alone");
 }
 
-/// The packaged XML as the `fmi` crate reads it: value references, causalities, capabilities
-/// and log categories are those of `docs/contract.md` and the variable tables.
+/// The packaged XML as the `fmi` crate reads it: every variable of `docs/contract.md` with its
+/// causality, value reference = row index (the rule of the variable tables), unique names, no
+/// inputs or outputs beyond the contract (extra parameters are allowed), the capabilities the
+/// runtime implements, the log categories.
 #[test]
 fn model_descriptions_match_the_contract() {
     for (name, table) in [("mr_damper", damper::ALL), ("quarter_car", car::ALL)] {
@@ -235,13 +237,23 @@ fn model_descriptions_match_the_contract() {
         assert!(md.model_exchange.is_none(), "{name}: declares Model Exchange");
         let cs = md.co_simulation.as_ref().unwrap_or_else(|| panic!("{name}: no CoSimulation element"));
         assert_eq!(cs.model_identifier, name);
-        assert_eq!(md.model_variables.variables.len(), table.len(), "{name}: number of variables");
-        for &(var, vr, causality) in table {
-            let sv = md.model_variable_by_name(var).unwrap_or_else(|e| panic!("{name}: no variable `{var}`: {e}"));
-            assert_eq!(sv.value_reference, vr, "{name}: value reference of `{var}`");
-            assert_eq!(sv.causality.to_string(), causality, "{name}: causality of `{var}`");
+        let vars = &md.model_variables.variables;
+        for (row, v) in vars.iter().enumerate() {
+            assert_eq!(v.value_reference as usize, row, "{name}: `{}` has value reference {} but is row {row}", v.name, v.value_reference);
+            assert_eq!(vars.iter().filter(|w| w.name == v.name).count(), 1, "{name}: `{}` declared twice", v.name);
+            let c = v.causality.to_string();
+            if c == "input" || c == "output" {
+                assert!(table.iter().any(|(n, _)| *n == v.name), "{name}: {c} `{}` is not in docs/contract.md", v.name);
+            }
         }
-        let cats: Vec<&str> = md.log_categories.as_ref().map(|c| c.categories.iter().map(|c| c.name.as_str()).collect()).unwrap_or_default();
+        for &(var, causality) in table {
+            let sv = md.model_variable_by_name(var).unwrap_or_else(|e| panic!("{name}: no variable `{var}`: {e}"));
+            assert_eq!(sv.causality.to_string(), causality, "{name}: causality of `{var}`");
+            // The common lookup (used by every test) agrees with the fmi crate's parse.
+            assert_eq!(integration_tests::vr::vr(name, var), sv.value_reference, "{name}: value reference of `{var}`");
+        }
+        let cats: Vec<&str> =
+            md.log_categories.as_ref().map(|c| c.categories.iter().map(|c| c.name.as_str()).collect()).unwrap_or_default();
         assert_eq!(cats, ["logStatusError", "logStatusWarning", "logEvents", "logCalls"], "{name}: log categories");
     }
 }
@@ -252,7 +264,9 @@ fn model_descriptions_match_the_contract() {
 /// that declare a dependency on it.
 #[test]
 fn declared_feed_through_matches_the_contract_and_the_binary() {
-    let contract: [(&str, &[(&str, &[&str])]); 2] = [
+    /// (output, the inputs it depends on directly).
+    type FeedThrough = &'static [(&'static str, &'static [&'static str])];
+    let contract: [(&str, FeedThrough); 2] = [
         ("mr_damper", &[("F", &["v_rel", "u"]), ("w", &[]), ("P_coil", &["u"]), ("E_dissipated", &[])]),
         (
             "quarter_car",
@@ -273,8 +287,13 @@ fn declared_feed_through_matches_the_contract_and_the_binary() {
         let md = importer::import(name).model_description();
         let vars = &md.model_variables.variables;
         let by_index = |i: u32| vars[(i - 1) as usize].name.as_str();
-        let declared: Vec<(&str, Vec<&str>)> =
-            md.model_structure.outputs.unknowns.iter().map(|u| (by_index(u.index), u.dependencies.iter().map(|&d| by_index(d)).collect())).collect();
+        let declared: Vec<(&str, Vec<&str>)> = md
+            .model_structure
+            .outputs
+            .unknowns
+            .iter()
+            .map(|u| (by_index(u.index), u.dependencies.iter().map(|&d| by_index(d)).collect()))
+            .collect();
         let expected: Vec<(&str, Vec<&str>)> = outputs.iter().map(|(o, d)| (*o, d.to_vec())).collect();
         assert_eq!(declared, expected, "{name}: ModelStructure/Outputs");
 
@@ -283,12 +302,13 @@ fn declared_feed_through_matches_the_contract_and_the_binary() {
         Common::setup_experiment(&mut inst, None, 0.0, None).unwrap();
         Common::enter_initialization_mode(&mut inst).unwrap();
         if name == "quarter_car" {
-            Common::set_integer(&mut inst, &[car::ROAD], &[car::ROAD_EXTERNAL]).unwrap();
+            Common::set_integer(&mut inst, &[car::ROAD()], &[car::ROAD_EXTERNAL]).unwrap();
         } else {
-            set(&mut inst, &[damper::W_START], &[0.5]);
+            set(&mut inst, &[damper::W_START()], &[0.5]);
         }
         Common::exit_initialization_mode(&mut inst).unwrap();
-        let inputs: Vec<(&str, u32)> = vars.iter().filter(|v| v.causality.to_string() == "input").map(|v| (v.name.as_str(), v.value_reference)).collect();
+        let inputs: Vec<(&str, u32)> =
+            vars.iter().filter(|v| v.causality.to_string() == "input").map(|v| (v.name.as_str(), v.value_reference)).collect();
         let out_vrs: Vec<u32> = outputs.iter().map(|(o, _)| md.model_variable_by_name(o).unwrap().value_reference).collect();
         for (input, ivr) in &inputs {
             let before = reals(&mut inst, &out_vrs);
@@ -298,7 +318,12 @@ fn declared_feed_through_matches_the_contract_and_the_binary() {
             set(&mut inst, &[*ivr], &[x0]);
             for (k, (o, deps)) in outputs.iter().enumerate() {
                 let changed = before[k].to_bits() != after[k].to_bits();
-                assert_eq!(changed, deps.contains(input), "{name}: output `{o}` {} when `{input}` changes (declared dependencies {deps:?})", if changed { "changes" } else { "does not change" });
+                assert_eq!(
+                    changed,
+                    deps.contains(input),
+                    "{name}: output `{o}` {} when `{input}` changes (declared dependencies {deps:?})",
+                    if changed { "changes" } else { "does not change" }
+                );
             }
         }
     }
@@ -338,7 +363,8 @@ fn debug_logging_through_the_fmi_crate() {
 #[test]
 fn start_values_after_instantiate_and_after_reset() {
     for (name, table) in [("mr_damper", damper::ALL), ("quarter_car", car::ALL)] {
-        let settable: Vec<(&str, u32)> = table.iter().filter(|(_, _, c)| *c != "output").map(|(n, vr, _)| (*n, *vr)).collect();
+        let settable: Vec<(&str, u32)> =
+            table.iter().filter(|(_, c)| *c != "output").map(|(n, _)| (*n, integration_tests::vr::vr(name, n))).collect();
         let (mut inst, _) = instantiate(name, "start-values");
         for round in 0..2 {
             Common::setup_experiment(&mut inst, None, 0.0, None).unwrap();
@@ -352,7 +378,12 @@ fn start_values_after_instantiate_and_after_reset() {
                 } else {
                     real(&mut inst, vr)
                 };
-                assert_eq!(got, start, "{name}: `{var}` = {got}, its start value is {start} (round {round}: {})", if round == 0 { "after fmi2Instantiate" } else { "after fmi2Reset" });
+                assert_eq!(
+                    got,
+                    start,
+                    "{name}: `{var}` = {got}, its start value is {start} (round {round}: {})",
+                    if round == 0 { "after fmi2Instantiate" } else { "after fmi2Reset" }
+                );
                 // Move it away from the start value (valid for every range of the tables).
                 if var == "road" {
                     Common::set_integer(&mut inst, &[vr], &[if got == 0.0 { 2 } else { 0 }]).unwrap();

@@ -19,8 +19,8 @@ pub fn import(name: &str) -> &'static Fmi2Import {
     if let Some(i) = m.get(name) {
         return i;
     }
-    let path = crate::fmu(name);
-    let imp: Fmi2Import = fmi::import::from_path(&path).unwrap_or_else(|e| panic!("fmi crate cannot import {}: {e}", path.display()));
+    let imp: Fmi2Import = fmi::import::new(std::io::Cursor::new(crate::fmu_bytes(name)))
+        .unwrap_or_else(|e| panic!("fmi crate cannot import {name}.fmu: {e}"));
     let imp: &'static Fmi2Import = Box::leak(Box::new(imp));
     m.insert(name.to_string(), imp);
     imp
@@ -29,9 +29,9 @@ pub fn import(name: &str) -> &'static Fmi2Import {
 /// A new Co-Simulation instance with a unique name (returned too: the log target).
 pub fn instantiate(name: &str, label: &str) -> (InstanceCS, String) {
     let inst_name = crate::unique_name(label);
-    let inst = import(name)
-        .instantiate_cs(&inst_name, false, false)
-        .unwrap_or_else(|e| panic!("fmi crate: instantiate_cs({name}) failed: {e}; log:\n{}", logcap::render(&logcap::messages_for(&inst_name))));
+    let inst = import(name).instantiate_cs(&inst_name, false, false).unwrap_or_else(|e| {
+        panic!("fmi crate: instantiate_cs({name}) failed: {e}; log:\n{}", logcap::render(&logcap::messages_for(&inst_name)))
+    });
     (inst, inst_name)
 }
 

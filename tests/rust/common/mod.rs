@@ -18,9 +18,9 @@ use std::process::Command;
 use std::sync::Mutex;
 
 pub use fmi;
-pub use fmi2_export;
 /// The bindgen bindings of the official FMI 2.0 headers.
 pub use fmi_sys::fmi2 as sys;
+pub use fmi2_export;
 pub use log;
 
 pub mod importer;
@@ -37,10 +37,7 @@ pub fn repo_root() -> PathBuf {
 }
 
 fn package_of(name: &str) -> &'static str {
-    FMUS.iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, p)| *p)
-        .unwrap_or_else(|| panic!("unknown FMU `{name}` (known: mr_damper, quarter_car)"))
+    FMUS.iter().find(|(n, _)| *n == name).map(|(_, p)| *p).unwrap_or_else(|| panic!("unknown FMU `{name}` (known: mr_damper, quarter_car)"))
 }
 
 /// Where the packaged FMUs are: `$FMU_DIST_DIR` if set (absolute), else `<repo>/dist`.
@@ -118,19 +115,55 @@ impl Extracted {
     }
 }
 
+/// The bytes of `dist/<name>.fmu`, read once per process: every helper (raw importer, `fmi`
+/// crate import, value-reference lookup) works on these same bytes, so a `./scripts/build`
+/// rewriting `dist/` while tests run cannot mix two versions in one test process.
+pub fn fmu_bytes(name: &str) -> &'static [u8] {
+    use std::collections::HashMap;
+    use std::sync::OnceLock;
+    static CACHE: OnceLock<Mutex<HashMap<String, &'static [u8]>>> = OnceLock::new();
+    let path = fmu(name);
+    let mut m = CACHE.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(b) = m.get(name) {
+        return b;
+    }
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    let leaked: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+    m.insert(name.to_string(), leaked);
+    leaked
+}
+
+/// `modelDescription.xml` of [`fmu_bytes`]`(name)`.
+pub fn model_description_of(name: &str) -> String {
+    use std::io::Read;
+    let mut archive =
+        zip::ZipArchive::new(std::io::Cursor::new(fmu_bytes(name))).unwrap_or_else(|e| panic!("{name}.fmu is not a zip archive: {e}"));
+    let mut f = archive.by_name("modelDescription.xml").unwrap_or_else(|e| panic!("{name}.fmu has no modelDescription.xml: {e}"));
+    let mut s = String::new();
+    f.read_to_string(&mut s).unwrap_or_else(|e| panic!("{name}.fmu: modelDescription.xml is not UTF-8: {e}"));
+    s
+}
+
 /// Unzip `fmu` (with the `zip` crate) into a fresh temporary directory.
 pub fn extract(fmu: &Path) -> Extracted {
-    let file = std::fs::File::open(fmu).unwrap_or_else(|e| panic!("cannot open {}: {e}", fmu.display()));
-    let mut archive = zip::ZipArchive::new(file).unwrap_or_else(|e| panic!("{} is not a zip archive: {e}", fmu.display()));
-    let entries: Vec<String> = archive
-        .file_names()
-        .map(|n| n.unwrap_or_else(|e| panic!("bad entry name in {}: {e}", fmu.display())).into_owned())
-        .collect();
+    let bytes = std::fs::read(fmu).unwrap_or_else(|e| panic!("cannot read {}: {e}", fmu.display()));
+    extract_bytes(&bytes, &fmu.display().to_string())
+}
+
+/// Unzip the packaged FMU `name` ([`fmu_bytes`]) into a fresh temporary directory.
+pub fn extract_fmu(name: &str) -> Extracted {
+    extract_bytes(fmu_bytes(name), &format!("{name}.fmu"))
+}
+
+/// Unzip archive bytes into a fresh temporary directory (`what` names them in messages).
+pub fn extract_bytes(bytes: &[u8], what: &str) -> Extracted {
+    let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap_or_else(|e| panic!("{} is not a zip archive: {e}", what));
+    let entries: Vec<String> =
+        archive.file_names().map(|n| n.unwrap_or_else(|e| panic!("bad entry name in {}: {e}", what)).into_owned()).collect();
     let dir = tempfile::Builder::new().prefix("fmu-it-").tempdir().expect("temp dir");
-    archive.extract(dir.path()).unwrap_or_else(|e| panic!("cannot extract {}: {e}", fmu.display()));
+    archive.extract(dir.path()).unwrap_or_else(|e| panic!("cannot extract {}: {e}", what));
     let md = dir.path().join("modelDescription.xml");
-    let model_description =
-        std::fs::read_to_string(&md).unwrap_or_else(|e| panic!("{} has no readable modelDescription.xml: {e}", fmu.display()));
+    let model_description = std::fs::read_to_string(&md).unwrap_or_else(|e| panic!("{} has no readable modelDescription.xml: {e}", what));
     Extracted { dir, entries, model_description }
 }
 
@@ -426,7 +459,8 @@ macro_rules! fmi2_signature_tests {
             assert!(c.is_null(), "fmi2Instantiate accepted a wrong GUID");
             let msgs = $crate::logcap::messages_for(&name);
             assert!(
-                msgs.iter().any(|m| $crate::logcap::mentions(&m.message, "fmi2Instantiate") && m.message.contains("{00000000-0000-0000-0000-000000000000}")),
+                msgs.iter().any(|m| $crate::logcap::mentions(&m.message, "fmi2Instantiate")
+                    && m.message.contains("{00000000-0000-0000-0000-000000000000}")),
                 "no log naming fmi2Instantiate and the wrong GUID:\n{}",
                 $crate::logcap::render(&msgs)
             );

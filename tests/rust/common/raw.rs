@@ -18,7 +18,15 @@ use std::sync::{Mutex, OnceLock};
 
 type GetStr = unsafe extern "C" fn() -> fmi2String;
 type SetDebugLogging = unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
-type Instantiate = unsafe extern "C" fn(fmi2String, fmi2Type, fmi2String, fmi2String, *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component;
+type Instantiate = unsafe extern "C" fn(
+    fmi2String,
+    fmi2Type,
+    fmi2String,
+    fmi2String,
+    *const fmi2CallbackFunctions,
+    fmi2Boolean,
+    fmi2Boolean,
+) -> fmi2Component;
 type FreeInstance = unsafe extern "C" fn(fmi2Component);
 type SetupExperiment = unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status;
 type Simple = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
@@ -36,9 +44,19 @@ type FreeFMUstate = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fm
 type SerializedSize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
 type Serialize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
 type DeSerialize = unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
-type DirectionalDerivative = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2ValueReference, usize, *const fmi2Real, *mut fmi2Real) -> fmi2Status;
-type SetInputDerivatives = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *const fmi2Real) -> fmi2Status;
-type GetOutputDerivatives = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *mut fmi2Real) -> fmi2Status;
+type DirectionalDerivative = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Real,
+    *mut fmi2Real,
+) -> fmi2Status;
+type SetInputDerivatives =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *const fmi2Real) -> fmi2Status;
+type GetOutputDerivatives =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *mut fmi2Real) -> fmi2Status;
 type DoStep = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
 type GetStatus = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status;
 type GetRealStatus = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status;
@@ -112,7 +130,7 @@ macro_rules! load_api {
 }
 
 fn open(name: &str) -> Fmu {
-    let extracted = crate::extract(&crate::fmu(name));
+    let extracted = crate::extract_fmu(name);
     let md = extracted.model_description.clone();
     let model_identifier = crate::xml_attr(&md, "CoSimulation", "modelIdentifier")
         .unwrap_or_else(|| panic!("{name}: modelDescription.xml has no <CoSimulation modelIdentifier=...>"));
@@ -198,9 +216,19 @@ impl LogView {
     #[track_caller]
     pub fn expect_error(&self, status: fmi2Status, what: &str, needles: &[&str]) {
         let msgs = self.new_messages();
-        assert_eq!(status, fmi2Error, "{what}: expected fmi2Error, got {} ({status}); log:\n{}", status_name(status), logcap::render(&msgs));
+        assert_eq!(
+            status,
+            fmi2Error,
+            "{what}: expected fmi2Error, got {} ({status}); log:\n{}",
+            status_name(status),
+            logcap::render(&msgs)
+        );
         let hit = msgs.iter().any(|m| m.level == log::Level::Error && needles.iter().all(|n| logcap::mentions(&m.message, n)));
-        assert!(hit, "{what}: returned fmi2Error but no error message mentions all of {needles:?}; messages of this call:\n{}", logcap::render(&msgs));
+        assert!(
+            hit,
+            "{what}: returned fmi2Error but no error message mentions all of {needles:?}; messages of this call:\n{}",
+            logcap::render(&msgs)
+        );
     }
     /// Assert `status == fmi2OK` and that no error was logged since the mark.
     #[track_caller]
@@ -268,9 +296,7 @@ impl Inst {
     }
 
     pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
-        unsafe {
-            (self.api().fmi2SetupExperiment)(self.c, fmi2False, 0.0, start, stop.is_some() as fmi2Boolean, stop.unwrap_or(0.0))
-        }
+        unsafe { (self.api().fmi2SetupExperiment)(self.c, fmi2False, 0.0, start, stop.is_some() as fmi2Boolean, stop.unwrap_or(0.0)) }
     }
     pub fn enter_init(&self) -> fmi2Status {
         unsafe { (self.api().fmi2EnterInitializationMode)(self.c) }
@@ -395,7 +421,14 @@ impl Inst {
     pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
         let cs: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
         let ps: Vec<fmi2String> = cs.iter().map(|c| c.as_ptr()).collect();
-        unsafe { (self.api().fmi2SetDebugLogging)(self.c, on as fmi2Boolean, ps.len(), if ps.is_empty() { std::ptr::null() } else { ps.as_ptr() }) }
+        unsafe {
+            (self.api().fmi2SetDebugLogging)(
+                self.c,
+                on as fmi2Boolean,
+                ps.len(),
+                if ps.is_empty() { std::ptr::null() } else { ps.as_ptr() },
+            )
+        }
     }
 }
 
@@ -403,7 +436,8 @@ impl Fmu {
     /// The declared start value of `var` (modelDescription.xml).
     #[track_caller]
     pub fn start(&self, var: &str) -> f64 {
-        crate::xml_start(&self.model_description, var).unwrap_or_else(|| panic!("{}: no start value for `{var}` in modelDescription.xml", self.name))
+        crate::xml_start(&self.model_description, var)
+            .unwrap_or_else(|| panic!("{}: no start value for `{var}` in modelDescription.xml", self.name))
     }
 }
 

@@ -1,90 +1,158 @@
-//! Value references (= row index of the variable tables in `fmu-*/src/variables.rs`). The
-//! `model_description` test checks them against the packaged `modelDescription.xml`.
+//! Value references, looked up by name in the packaged `modelDescription.xml` (the very bytes
+//! the tests load, see [`crate::fmu_bytes`]), so the tests follow the variable tables (value
+//! reference = row index) instead of copying them. `lifecycle.rs` checks the names and
+//! causalities against `docs/contract.md` and the row-index rule.
+#![allow(non_snake_case)]
+
+use std::collections::HashMap;
+use std::sync::{Mutex, OnceLock};
+
+/// One variable of a packaged modelDescription.xml.
+#[derive(Clone, Debug)]
+pub struct Var {
+    pub name: String,
+    pub value_reference: u32,
+    pub causality: String,
+    /// `Real`, `Integer`, `Boolean`, `String` or `Enumeration`.
+    pub base_type: String,
+}
+
+/// Every ScalarVariable of the FMU `fmu`, in document order.
+pub fn variables(fmu: &str) -> &'static [Var] {
+    static CACHE: OnceLock<Mutex<HashMap<String, &'static [Var]>>> = OnceLock::new();
+    let mut m = CACHE.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(v) = m.get(fmu) {
+        return v;
+    }
+    let xml = crate::model_description_of(fmu);
+    let mut vars = Vec::new();
+    for chunk in xml.split("<ScalarVariable ").skip(1) {
+        let end = chunk.find("</ScalarVariable>").unwrap_or(chunk.len());
+        let body = &chunk[..end];
+        let tag = format!(" {}", &body[..body.find('>').unwrap_or(body.len())]);
+        let attr = |a: &str| crate::xml_attr(&format!("<x{tag}>"), "x", a);
+        let base_type = ["Real", "Integer", "Boolean", "String", "Enumeration"]
+            .iter()
+            .find(|t| body.contains(&format!("<{t}")))
+            .map(|t| t.to_string())
+            .unwrap_or_default();
+        vars.push(Var {
+            name: attr("name").unwrap_or_else(|| panic!("{fmu}: ScalarVariable without name")),
+            value_reference: attr("valueReference").and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("{fmu}: bad valueReference")),
+            causality: attr("causality").unwrap_or_else(|| "local".into()),
+            base_type,
+        });
+    }
+    let leaked: &'static [Var] = Box::leak(vars.into_boxed_slice());
+    m.insert(fmu.to_string(), leaked);
+    leaked
+}
+
+/// The value reference of `var` in `fmu`; panics naming the variable when it is missing.
+#[track_caller]
+pub fn vr(fmu: &str, var: &str) -> u32 {
+    variables(fmu)
+        .iter()
+        .find(|v| v.name == var)
+        .map(|v| v.value_reference)
+        .unwrap_or_else(|| panic!("{fmu}: modelDescription.xml has no variable `{var}` (docs/contract.md names it)"))
+}
+
+/// Number of variables of `fmu`.
+pub fn count(fmu: &str) -> usize {
+    variables(fmu).len()
+}
+
+fn list(fmu: &'static str, names: &'static [&'static str]) -> &'static [u32] {
+    type Lists = HashMap<(usize, usize), &'static [u32]>;
+    static CACHE: OnceLock<Mutex<Lists>> = OnceLock::new();
+    let key = (names.as_ptr() as usize, names.len());
+    let mut m = CACHE.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
+    m.entry(key).or_insert_with(|| Box::leak(names.iter().map(|n| vr(fmu, n)).collect::<Vec<_>>().into_boxed_slice()))
+}
+
+macro_rules! vars {
+    ($fmu:literal; $($f:ident = $n:literal),* $(,)?) => {
+        $(
+            #[doc = concat!("Value reference of `", $n, "`.")]
+            #[track_caller]
+            pub fn $f() -> u32 {
+                super::vr($fmu, $n)
+            }
+        )*
+    };
+}
 
 /// `mr_damper`.
 pub mod damper {
-    pub const V_REL: u32 = 0;
-    pub const U: u32 = 1;
-    pub const F: u32 = 2;
-    pub const W: u32 = 3;
-    pub const P_COIL: u32 = 4;
-    pub const E_DISSIPATED: u32 = 5;
-    pub const K_D: u32 = 6;
-    pub const K_WA: u32 = 7;
-    pub const K_WB: u32 = 8;
-    pub const RHO: u32 = 9;
-    pub const R_COIL: u32 = 10;
-    pub const W_START: u32 = 11;
-    /// (name, value reference, causality) of every variable, as `docs/contract.md` lists them.
-    pub const ALL: &[(&str, u32, &str)] = &[
-        ("v_rel", V_REL, "input"),
-        ("u", U, "input"),
-        ("F", F, "output"),
-        ("w", W, "output"),
-        ("P_coil", P_COIL, "output"),
-        ("E_dissipated", E_DISSIPATED, "output"),
-        ("k_d", K_D, "parameter"),
-        ("k_wa", K_WA, "parameter"),
-        ("k_wb", K_WB, "parameter"),
-        ("rho", RHO, "parameter"),
-        ("R_coil", R_COIL, "parameter"),
-        ("w_start", W_START, "parameter"),
+    vars!("mr_damper";
+        V_REL = "v_rel", U = "u", F = "F", W = "w", P_COIL = "P_coil", E_DISSIPATED = "E_dissipated",
+        K_D = "k_d", K_WA = "k_wa", K_WB = "k_wb", RHO = "rho", R_COIL = "R_coil", W_START = "w_start",
+    );
+    /// (name, causality) of every variable `docs/contract.md` lists.
+    pub const ALL: &[(&str, &str)] = &[
+        ("v_rel", "input"),
+        ("u", "input"),
+        ("F", "output"),
+        ("w", "output"),
+        ("P_coil", "output"),
+        ("E_dissipated", "output"),
+        ("k_d", "parameter"),
+        ("k_wa", "parameter"),
+        ("k_wb", "parameter"),
+        ("rho", "parameter"),
+        ("R_coil", "parameter"),
+        ("w_start", "parameter"),
     ];
+    const OUTPUT_NAMES: &[&str] = &["F", "w", "P_coil", "E_dissipated"];
     /// Every output.
-    pub const OUTPUTS: &[u32] = &[F, W, P_COIL, E_DISSIPATED];
+    pub fn OUTPUTS() -> &'static [u32] {
+        super::list("mr_damper", OUTPUT_NAMES)
+    }
 }
 
 /// `quarter_car`.
 pub mod car {
-    pub const F_D: u32 = 0;
-    pub const Z_R: u32 = 1;
-    pub const Z_B: u32 = 2;
-    pub const Z_W: u32 = 3;
-    pub const V_B: u32 = 4;
-    pub const V_W: u32 = 5;
-    pub const X_REL: u32 = 6;
-    pub const V_REL: u32 = 7;
-    pub const A_B: u32 = 8;
-    pub const Z_R_USED: u32 = 9;
-    pub const F_TYRE: u32 = 10;
-    pub const M_B: u32 = 11;
-    pub const M_W: u32 = 12;
-    pub const K: u32 = 13;
-    pub const K_T: u32 = 14;
-    pub const C_S: u32 = 15;
-    /// Integer.
-    pub const ROAD: u32 = 16;
-    pub const BUMP_HEIGHT: u32 = 17;
-    pub const BUMP_START: u32 = 18;
-    pub const BUMP_WIDTH: u32 = 19;
-    pub const ROAD_FREQUENCY: u32 = 20;
-    pub const ALL: &[(&str, u32, &str)] = &[
-        ("F_d", F_D, "input"),
-        ("z_r", Z_R, "input"),
-        ("z_b", Z_B, "output"),
-        ("z_w", Z_W, "output"),
-        ("v_b", V_B, "output"),
-        ("v_w", V_W, "output"),
-        ("x_rel", X_REL, "output"),
-        ("v_rel", V_REL, "output"),
-        ("a_b", A_B, "output"),
-        ("z_r_used", Z_R_USED, "output"),
-        ("F_tyre", F_TYRE, "output"),
-        ("m_b", M_B, "parameter"),
-        ("m_w", M_W, "parameter"),
-        ("k", K, "parameter"),
-        ("k_t", K_T, "parameter"),
-        ("c_s", C_S, "parameter"),
-        ("road", ROAD, "parameter"),
-        ("bump_height", BUMP_HEIGHT, "parameter"),
-        ("bump_start", BUMP_START, "parameter"),
-        ("bump_width", BUMP_WIDTH, "parameter"),
-        ("road_frequency", ROAD_FREQUENCY, "parameter"),
+    vars!("quarter_car";
+        F_D = "F_d", Z_R = "z_r", Z_B = "z_b", Z_W = "z_w", V_B = "v_b", V_W = "v_w", X_REL = "x_rel",
+        V_REL = "v_rel", A_B = "a_b", Z_R_USED = "z_r_used", F_TYRE = "F_tyre", M_B = "m_b", M_W = "m_w",
+        K = "k", K_T = "k_t", C_S = "c_s", ROAD = "road", BUMP_HEIGHT = "bump_height",
+        BUMP_START = "bump_start", BUMP_WIDTH = "bump_width", ROAD_FREQUENCY = "road_frequency",
+    );
+    pub const ALL: &[(&str, &str)] = &[
+        ("F_d", "input"),
+        ("z_r", "input"),
+        ("z_b", "output"),
+        ("z_w", "output"),
+        ("v_b", "output"),
+        ("v_w", "output"),
+        ("x_rel", "output"),
+        ("v_rel", "output"),
+        ("a_b", "output"),
+        ("z_r_used", "output"),
+        ("F_tyre", "output"),
+        ("m_b", "parameter"),
+        ("m_w", "parameter"),
+        ("k", "parameter"),
+        ("k_t", "parameter"),
+        ("c_s", "parameter"),
+        ("road", "parameter"),
+        ("bump_height", "parameter"),
+        ("bump_start", "parameter"),
+        ("bump_width", "parameter"),
+        ("road_frequency", "parameter"),
     ];
+    const OUTPUT_NAMES: &[&str] = &["z_b", "z_w", "v_b", "v_w", "x_rel", "v_rel", "a_b", "z_r_used", "F_tyre"];
+    const STATE_NAMES: &[&str] = &["z_b", "v_b", "z_w", "v_w"];
     /// Every Real output.
-    pub const OUTPUTS: &[u32] = &[Z_B, Z_W, V_B, V_W, X_REL, V_REL, A_B, Z_R_USED, F_TYRE];
+    pub fn OUTPUTS() -> &'static [u32] {
+        super::list("quarter_car", OUTPUT_NAMES)
+    }
     /// The continuous states.
-    pub const STATES: &[u32] = &[Z_B, V_B, Z_W, V_W];
+    pub fn STATES() -> &'static [u32] {
+        super::list("quarter_car", STATE_NAMES)
+    }
+    /// Codes of the Integer parameter `road` (docs/contract.md).
     pub const ROAD_EXTERNAL: i32 = 0;
     pub const ROAD_BUMP: i32 = 1;
     pub const ROAD_STEP: i32 = 2;

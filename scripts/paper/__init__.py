@@ -1,0 +1,17 @@
+"""The paper's experiments, run on the packaged FMUs through fmpy (``scripts/cosim.py``).
+
+Modules
+-------
+``common``         paths, parameter sets (FMU defaults are read from the model descriptions),
+                   progress messages, CSV / markdown helpers
+``waveforms``      the coil-voltage waveforms of the damper bench (Table 2 of the paper)
+``bench``          the damper FMU alone on the simulated bench (Figs. 6-11), loop metrics
+``car``            the quarter-car bump at constant voltage (Table 3, Fig. 13)
+``settling``       the settling ("vibration damping") time and its variants
+``surrogate``      a vectorised stand-in of the Jacobi co-simulation, for parameter searches
+``search``         the search on the quarter-car metrics (which sets reproduce the headline)
+``identification`` least-squares identification of k_d, k_wa, k_wb, rho from bench records
+``correlation``    co-simulation vs the monolithic reference
+
+The command line is ``scripts/report.py`` (``./scripts/run``) and ``scripts/identify.py``.
+"""
