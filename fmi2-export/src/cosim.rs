@@ -241,3 +241,204 @@ pub unsafe fn get_string_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind
         discard(inst, "fmi2GetStringStatus", kind)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    //! The input/output-derivative paths of the runtime on two toy models: `Ramped` (one input
+    //! `x`, one output `y = 2 x`, parameter `k`; takes first input derivatives) and `Held` (the
+    //! trait's rejecting defaults, ZOH capabilities).
+    use super::*;
+    use crate::instance::{INSTANCE_MAGIC, Instance};
+    use crate::logging::Logger;
+    use crate::state::FmuState;
+    use model_description::{DefaultExperiment, ModelInfo, Range};
+    use serde::{Deserialize, Serialize};
+    use std::collections::HashSet;
+    use std::ffi::CString;
+
+    #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+    struct Ramped {
+        x: f64,
+        x_der: f64,
+        k: f64,
+    }
+
+    #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+    struct Held {
+        x: f64,
+    }
+
+    const fn info(id: &'static str, caps: model_description::CoSimulationCapabilities) -> ModelInfo {
+        ModelInfo {
+            model_name: id,
+            model_identifier: id,
+            description: "",
+            author: "",
+            version: "0",
+            copyright: "",
+            license: "",
+            log_categories: crate::logging::LOG_CATEGORIES,
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: 1e-6, step_size: 1e-3 },
+            co_simulation: caps,
+        }
+    }
+    static RAMPED_INFO: ModelInfo = info("ramped", crate::CO_SIMULATION_CAPABILITIES);
+    static HELD_INFO: ModelInfo = info("held", crate::CO_SIMULATION_CAPABILITIES_ZOH);
+    static RAMPED_VARS: &[Variable<Ramped>] = &[
+        Variable::input("x", "1", 0.0, "input", |m| m.x, |m, v| m.x = v),
+        Variable::output("y", "1", &["x"], "output", |m| 2.0 * m.x),
+        Variable::parameter("k", "1", 1.0, Range::ANY, "parameter", |m| m.k, |m, v| m.k = v),
+        Variable::integer_parameter("n", 0, 0, 3, "integer", |_| 0, |_, _| {}),
+    ];
+    static HELD_VARS: &[Variable<Held>] = &[
+        Variable::input("x", "1", 0.0, "input", |m| m.x, |m, v| m.x = v),
+        Variable::output("y", "1", &["x"], "output", |m| 2.0 * m.x),
+    ];
+
+    impl Model for Ramped {
+        fn info() -> &'static ModelInfo {
+            &RAMPED_INFO
+        }
+        fn variables() -> &'static [Variable<Self>] {
+            RAMPED_VARS
+        }
+        fn blank() -> Self {
+            Ramped::default()
+        }
+        fn initialize(&mut self, _t: f64) {}
+        fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
+            self.x += self.x_der * h;
+            self.x_der = 0.0;
+            Ok(())
+        }
+        const NUMBER_OF_STATES: usize = 0;
+        fn states(&self, _x: &mut [f64]) {}
+        fn derivatives(&self, _dx: &mut [f64]) {}
+        const MAX_INPUT_DERIVATIVE_ORDER: i32 = 1;
+        fn set_input_derivative(&mut self, _vr: u32, _order: i32, value: f64) -> Result<(), String> {
+            self.x_der = value;
+            Ok(())
+        }
+        fn output_derivative(&self, _vr: u32, _order: i32) -> Result<f64, String> {
+            Ok(2.0 * self.x_der)
+        }
+    }
+
+    impl Model for Held {
+        fn info() -> &'static ModelInfo {
+            &HELD_INFO
+        }
+        fn variables() -> &'static [Variable<Self>] {
+            HELD_VARS
+        }
+        fn blank() -> Self {
+            Held::default()
+        }
+        fn initialize(&mut self, _t: f64) {}
+        fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), String> {
+            Ok(())
+        }
+        const NUMBER_OF_STATES: usize = 0;
+        fn states(&self, _x: &mut [f64]) {}
+        fn derivatives(&self, _dx: &mut [f64]) {}
+    }
+
+    /// A live instance in StepComplete, logging to nowhere (messages are checked on the
+    /// `Fail` values of the helpers instead).
+    fn instance<M: Model + Default>() -> Box<Instance<M>> {
+        let callbacks = fmi2CallbackFunctions { logger: None, allocateMemory: None, freeMemory: None, stepFinished: None, componentEnvironment: std::ptr::null_mut() };
+        Box::new(Instance {
+            magic: INSTANCE_MAGIC,
+            logger: Logger::new(callbacks, CString::new("t").unwrap(), false),
+            initial_logging_on: false,
+            guid: "{g}",
+            state: FmuState::StepComplete,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+            model: M::default(),
+            fmu_states: HashSet::new(),
+        })
+    }
+
+    fn message(r: Result<(), Fail>) -> String {
+        match r {
+            Err(Fail::Reject(m)) => m,
+            Err(Fail::Broken(m)) => panic!("broken, not rejected: {m}"),
+            Ok(()) => panic!("accepted"),
+        }
+    }
+
+    #[test]
+    fn bad_input_derivatives_are_rejected_naming_variable_and_value() {
+        let m = message(check_input_derivatives::<Ramped>(&[1], &[1], &[2.5]));
+        assert!(m.contains("`y`") && m.contains("Output") && m.contains("value 2.5 not set"), "{m}");
+        let m = message(check_input_derivatives::<Ramped>(&[2], &[1], &[3.0]));
+        assert!(m.contains("`k`") && m.contains("Parameter") && m.contains("value 3 not set"), "{m}");
+        let m = message(check_input_derivatives::<Ramped>(&[3], &[1], &[3.0]));
+        assert!(m.contains("`n`") && m.contains("Integer") && m.contains("value 3 not set"), "{m}");
+        let m = message(check_input_derivatives::<Ramped>(&[7], &[1], &[4.0]));
+        assert!(m.contains("unknown value reference 7") && m.contains("0..=3") && m.contains("value 4 not set"), "{m}");
+        for o in [0, 2, -1] {
+            let m = message(check_input_derivatives::<Ramped>(&[0], &[o], &[5.0]));
+            assert!(m.contains("`x`") && m.contains(&format!("order {o}")) && m.contains("1..=1") && m.contains("value 5 not set"), "{m}");
+        }
+        for bad in [f64::NAN, f64::INFINITY] {
+            let m = message(check_input_derivatives::<Ramped>(&[0], &[1], &[bad]));
+            assert!(m.contains("`x`") && m.contains(&format!("{bad}")) && m.contains("not finite"), "{m}");
+        }
+        assert!(check_input_derivatives::<Ramped>(&[0, 0], &[1, 1], &[1.0, -2.0]).is_ok());
+    }
+
+    #[test]
+    fn bad_output_derivative_requests_are_rejected_naming_the_variable() {
+        let model = Ramped { x: 1.0, x_der: 3.0, k: 1.0 };
+        let mut buf = [0.0; 2];
+        assert!(output_derivatives(&model, &[1, 1], &[1, 1], &mut buf).is_ok());
+        assert_eq!(buf, [6.0, 6.0]);
+        let m = message(output_derivatives(&model, &[0], &[1], &mut buf[..1]));
+        assert!(m.contains("`x`") && m.contains("Input") && m.contains("only outputs"), "{m}");
+        let m = message(output_derivatives(&model, &[1], &[2], &mut buf[..1]));
+        assert!(m.contains("`y`") && m.contains("order 2") && m.contains("maxOutputDerivativeOrder = 1"), "{m}");
+        let m = message(output_derivatives(&model, &[9], &[1], &mut buf[..1]));
+        assert!(m.contains("unknown value reference 9"), "{m}");
+    }
+
+    /// Through the exported functions: an invalid element rejects the whole call and changes
+    /// nothing (atomic), the instance stays usable; a valid call applies, the step consumes it;
+    /// a ZOH model rejects every non-empty call and accepts the empty one; NULL arrays with
+    /// n > 0 are rejected.
+    #[test]
+    fn calls_are_atomic_and_zoh_models_reject() {
+        let mut inst = instance::<Ramped>();
+        let c = &mut *inst as *mut Instance<Ramped> as fmi2Component;
+        unsafe {
+            let s = set_real_input_derivatives::<Ramped>(c, [0, 1].as_ptr(), 2, [1, 1].as_ptr(), [4.0, 1.0].as_ptr());
+            assert_eq!(s, fmi2Error);
+            assert_eq!((*(c as *mut Instance<Ramped>)).model.x_der, 0.0, "partially applied");
+            assert_eq!(set_real_input_derivatives::<Ramped>(c, std::ptr::null(), 1, [1].as_ptr(), [1.0].as_ptr()), fmi2Error);
+            assert_eq!(set_real_input_derivatives::<Ramped>(c, [0].as_ptr(), 1, [1].as_ptr(), [4.0].as_ptr()), fmi2OK);
+            let mut out = [0.0];
+            assert_eq!(get_real_output_derivatives::<Ramped>(c, [1].as_ptr(), 1, [1].as_ptr(), out.as_mut_ptr()), fmi2OK);
+            assert_eq!(out, [8.0]);
+            assert_eq!(get_real_output_derivatives::<Ramped>(c, [1, 0].as_ptr(), 2, [1, 1].as_ptr(), out.as_mut_ptr()), fmi2Error);
+            assert_eq!(do_step::<Ramped>(c, 0.0, 0.5, fmi2True), fmi2OK);
+            let m = &(*(c as *mut Instance<Ramped>)).model;
+            assert_eq!((m.x, m.x_der), (2.0, 0.0));
+            assert_eq!((*(c as *mut Instance<Ramped>)).state, FmuState::StepComplete);
+        }
+        let mut held = instance::<Held>();
+        let c = &mut *held as *mut Instance<Held> as fmi2Component;
+        unsafe {
+            assert_eq!(set_real_input_derivatives::<Held>(c, [0].as_ptr(), 1, [1].as_ptr(), [4.0].as_ptr()), fmi2Error);
+            assert_eq!(set_real_input_derivatives::<Held>(c, std::ptr::null(), 0, std::ptr::null(), std::ptr::null()), fmi2OK);
+            let mut out = [0.0];
+            assert_eq!(get_real_output_derivatives::<Held>(c, [1].as_ptr(), 1, [1].as_ptr(), out.as_mut_ptr()), fmi2Error);
+            assert_eq!((*(c as *mut Instance<Held>)).state, FmuState::StepComplete);
+        }
+        // the defaults reject too when called directly
+        assert!(Held::default().set_input_derivative(0, 1, 1.0).is_err());
+        assert!(Held::default().output_derivative(1, 1).is_err());
+    }
+}

@@ -628,4 +628,160 @@ mod tests {
         assert!(step_exact(&P, f64::NAN, 1.0, 0.2, 1e-3).w.is_nan());
         assert!(step_exact(&P, 0.1, 1.0, f64::NAN, 1e-3).w.is_nan());
     }
+
+    // --- step_ramp (linear inputs over a step) -------------------------------------------
+
+    /// RK4 on eq. (1)-(2) with v(t) = v0 + dv t, u(t) = u0 + du t, split at the zero crossings
+    /// of v and u (where |v| and |u| have kinks), each piece with `n` steps.
+    fn rk4_ramp(p: &DahlParameters, law: VoltageLaw, r: Ramp, w0: f64, h: f64, n: usize) -> (f64, f64) {
+        let mut cuts = vec![0.0, h];
+        for (x0, dx) in [(r.v0, r.dv), (r.u0, r.du)] {
+            if dx != 0.0 && -x0 / dx > 0.0 && -x0 / dx < h {
+                cuts.push(-x0 / dx);
+            }
+        }
+        cuts.sort_by(f64::total_cmp);
+        let f = |t: f64, w: f64| {
+            let v = r.v0 + r.dv * t;
+            let u = law.effective(r.u0 + r.du * t);
+            derivatives(p, v, u, w)
+        };
+        let (mut w, mut e) = (w0, 0.0);
+        for piece in cuts.windows(2) {
+            let dt = (piece[1] - piece[0]) / n as f64;
+            for i in 0..n {
+                let t = piece[0] + i as f64 * dt;
+                let k1 = f(t, w);
+                let k2 = f(t + 0.5 * dt, w + 0.5 * dt * k1[0]);
+                let k3 = f(t + 0.5 * dt, w + 0.5 * dt * k2[0]);
+                let k4 = f(t + dt, w + dt * k3[0]);
+                w += dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
+                e += dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
+            }
+        }
+        (w, e)
+    }
+
+    /// No rates: step_ramp is step_exact, bit for bit (the zero-order hold stays exact and
+    /// unchanged when a master sets no input derivatives).
+    #[test]
+    fn step_ramp_without_rates_is_step_exact() {
+        for law in [VoltageLaw::Linear, VoltageLaw::Magnitude] {
+            for &v in &[0.0, 0.3, -1.2, 1e-9] {
+                for &u in &[0.0, -1.0, 2.0] {
+                    for &w0 in &[-1.0, 0.2, 1.0] {
+                        for &h in &[1e-4, 1e-3, 0.1] {
+                            let a = step_ramp(&P, law, Ramp { v0: v, dv: 0.0, u0: u, du: 0.0 }, w0, h);
+                            let b = step_exact(&P, v, law.effective(u), w0, h);
+                            assert_eq!((a.w.to_bits(), a.energy.to_bits()), (b.w.to_bits(), b.energy.to_bits()));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// step_ramp vs RK4 split at the kinks (rho*|v|max*dt <= 2e-3, >= 400 steps a piece: RK4
+    /// error below 1e-13). Cases include v and u crossing zero inside the step, both voltage
+    /// laws, the paper's and the default (stiff, rho = 1000/m) parameters.
+    /// Tolerance: |dw| <= 1e-11, |dE| <= 1e-10 * energy scale.
+    #[test]
+    fn step_ramp_matches_fine_rk4() {
+        let stiff = DahlParameters { k_d: 500.0, k_wa: 80.0, k_wb: 80.0, rho: 1000.0 };
+        for p in &[P, stiff] {
+            for law in [VoltageLaw::Linear, VoltageLaw::Magnitude] {
+                for &(v0, dv) in &[(0.3, -200.0), (-0.05, 40.0), (0.2, 3.0), (0.0, 10.0), (1e-3, -1.0), (-0.4, 0.0)] {
+                    for &(u0, du) in &[(1.0, 0.0), (0.5, -300.0), (2.0, 50.0)] {
+                        for &w0 in &[-1.0, 0.0, 0.6] {
+                            for &h in &[1e-3, 5e-3] {
+                                let r = Ramp { v0, dv, u0, du };
+                                let vmax = v0.abs().max((v0 + dv * h).abs());
+                                let n = ((p.rho * vmax * h / 2e-3).ceil() as usize).max(400);
+                                let (w_ref, e_ref) = rk4_ramp(p, law, r, w0, h, n);
+                                let got = step_ramp(p, law, r, w0, h);
+                                let umax = law.effective(u0).abs().max(law.effective(u0 + du * h).abs());
+                                let scale = energy_scale(p, vmax, umax, h);
+                                let ew = (got.w - w_ref).abs();
+                                let ee = (got.energy - e_ref).abs() / scale;
+                                assert!(ew <= 1e-11, "w: {law:?} {r:?} w0={w0} h={h}: {} vs {w_ref}: {ew:e}", got.w);
+                                assert!(ee <= 1e-10, "E: {law:?} {r:?} w0={w0} h={h}: {} vs {e_ref}: {ee:e}", got.energy);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Rate independence: eq. (2) depends on the stroke only. A ramp from +V to -V over h goes
+    /// out by V h/4 and back by V h/4; two constant-velocity steps of +V/2 and -V/2 over h/2
+    /// make the same strokes. With k_d = 0 and u constant, w and the energy (integral of
+    /// c w dx) must agree to rounding (4e-16 absolute on w, 1e-14 relative on E).
+    #[test]
+    fn step_ramp_is_rate_independent() {
+        let p = DahlParameters { k_d: 0.0, ..P };
+        for &vv in &[0.01, 0.3, 4.0] {
+            for &w0 in &[-0.7, 0.0, 1.0] {
+                let h = 0.02;
+                let got = step_ramp(&p, VoltageLaw::Linear, Ramp { v0: vv, dv: -2.0 * vv / h, u0: 0.5, du: 0.0 }, w0, h);
+                let a = step_exact(&p, 0.5 * vv, 0.5, w0, 0.5 * h);
+                let b = step_exact(&p, -0.5 * vv, 0.5, a.w, 0.5 * h);
+                assert!((got.w - b.w).abs() <= 4e-16, "V={vv} w0={w0}: {} vs {}", got.w, b.w);
+                let e = a.energy + b.energy;
+                assert!((got.energy - e).abs() <= 1e-14 * a.energy.abs().max(b.energy.abs()), "V={vv} w0={w0}: {} vs {e}", got.energy);
+            }
+        }
+    }
+
+    /// Continuity in the rates: dv = 1e-12 m/s2 or du = 1e-12 V/s changes w and E by at most
+    /// 1e-12 relative from the zero-order hold.
+    #[test]
+    fn step_ramp_is_continuous_in_the_rates() {
+        for &(dv, du) in &[(1e-12, 0.0), (0.0, 1e-12), (-1e-12, 1e-12)] {
+            for &v in &[0.2, -0.01] {
+                let zoh = step_exact(&P, v, 1.5, 0.3, 1e-3);
+                let r = step_ramp(&P, VoltageLaw::Linear, Ramp { v0: v, dv, u0: 1.5, du }, 0.3, 1e-3);
+                assert!((r.w - zoh.w).abs() <= 1e-12 * zoh.w.abs());
+                assert!((r.energy - zoh.energy).abs() <= 1e-12 * zoh.energy.abs());
+            }
+        }
+    }
+
+    /// |w| <= 1 and no NaN over a grid with extreme rates and steps; NaN inputs give NaN,
+    /// h = 0 is the identity. Exact checks.
+    #[test]
+    fn step_ramp_keeps_w_bounded_and_handles_degenerate_input() {
+        for &rho in &[0.0, 10.0, 1e6] {
+            let p = DahlParameters { rho, ..P };
+            for &w0 in &[-1.0, -0.5, 0.0, 1.0] {
+                for &v0 in &[0.0, 1e-6, -0.3, 50.0] {
+                    for &dv in &[-1e6, -1.0, 1e-9, 1e4] {
+                        for k in -9..=1 {
+                            let h = 10f64.powi(k);
+                            let st = step_ramp(&p, VoltageLaw::Magnitude, Ramp { v0, dv, u0: 0.1, du: -3.0 }, w0, h);
+                            assert!(st.w.abs() <= 1.0 && st.energy.is_finite(), "rho={rho} w0={w0} v0={v0} dv={dv} h={h}: {st:?}");
+                        }
+                    }
+                }
+            }
+        }
+        let r = Ramp { v0: 0.1, dv: 2.0, u0: 0.0, du: 0.0 };
+        assert_eq!(step_ramp(&P, VoltageLaw::Linear, r, 0.4, 0.0), DahlStep { w: 0.4, energy: 0.0 });
+        assert!(step_ramp(&P, VoltageLaw::Linear, Ramp { v0: f64::NAN, ..r }, 0.4, 1e-3).w.is_nan());
+        assert!(step_ramp(&P, VoltageLaw::Linear, r, f64::NAN, 1e-3).w.is_nan());
+        assert!(step_ramp(&P, VoltageLaw::Linear, r, 0.4, f64::NAN).w.is_nan());
+    }
+
+    /// The adaptive quadrature: polynomials of degree <= 9 exactly by one panel (1e-15
+    /// relative), and a sharp exponential to 1e-13 relative.
+    #[test]
+    fn gauss_legendre_is_exact_for_polynomials_and_adapts() {
+        let poly = |x: f64| 3.0 * x.powi(9) - x.powi(4) + 2.0;
+        let exact = 3.0 / 10.0 * 2f64.powi(10) - 2f64.powi(5) / 5.0 + 4.0;
+        assert!((gauss_legendre5(&poly, 0.0, 2.0) - exact).abs() <= 1e-15 * exact);
+        let f = |x: f64| (-1000.0 * x).exp();
+        let exact = (1.0 - (-1000.0f64).exp()) / 1000.0;
+        let got = gauss_legendre_adaptive(&f, 0.0, 1.0, 1e-17, 40);
+        assert!((got - exact).abs() <= 1e-13 * exact, "{got} vs {exact}");
+    }
 }

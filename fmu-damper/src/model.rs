@@ -199,4 +199,97 @@ mod tests {
             assert!((fd - dx[i]).abs() <= 1e-6 * dx[i].abs().max(1.0), "state {i}: {fd} vs {}", dx[i]);
         }
     }
+
+    fn vr(name: &str) -> u32 {
+        VARIABLES.iter().position(|v| v.name == name).unwrap() as u32
+    }
+
+    /// The capability flags rendered into modelDescription.xml say what the model implements.
+    #[test]
+    fn declared_capabilities_match_the_implementation() {
+        let cs = INFO.co_simulation;
+        assert!(cs.can_interpolate_inputs && MrDamper::MAX_INPUT_DERIVATIVE_ORDER == 1);
+        assert_eq!(cs.max_output_derivative_order, 1);
+        let mut m = model_with_start_values::<MrDamper>();
+        for v in VARIABLES {
+            let r = vr(v.name);
+            let is_input = v.causality == model_description::Causality::Input;
+            let is_output = v.causality == model_description::Causality::Output;
+            assert_eq!(m.set_input_derivative(r, 1, 0.0).is_ok(), is_input, "{}", v.name);
+            assert_eq!(m.output_derivative(r, 1).is_ok(), is_output, "{}", v.name);
+        }
+    }
+
+    /// A step with input derivatives integrates the ramp (= dahl::step_ramp, bitwise), ends
+    /// with the inputs at their extrapolated values and the derivatives consumed; the next
+    /// step without new derivatives is the zero-order hold from there.
+    #[test]
+    fn input_derivatives_apply_to_one_step() {
+        let mut m = model_with_start_values::<MrDamper>();
+        m.initialize(0.0);
+        m.v_rel = 0.05;
+        m.u = 1.0;
+        m.set_input_derivative(vr("v_rel"), 1, -20.0).unwrap();
+        m.set_input_derivative(vr("u"), 1, 4.0).unwrap();
+        let h = 5e-3;
+        let expected = dahl::step_ramp(&m.params, m.voltage_law, dahl::Ramp { v0: 0.05, dv: -20.0, u0: 1.0, du: 4.0 }, m.w, h);
+        m.do_step(0.0, h).unwrap();
+        assert_eq!((m.w, m.energy), (expected.w, expected.energy));
+        assert_eq!((m.v_rel, m.u, m.v_rel_der, m.u_der), (0.05 - 20.0 * h, 1.0 + 4.0 * h, 0.0, 0.0));
+        let zoh = dahl::step_exact(&m.params, m.v_rel, m.effective_voltage(), m.w, h);
+        m.do_step(h, h).unwrap();
+        assert_eq!(m.w, zoh.w);
+    }
+
+    /// Output derivatives are the exact right derivatives: against the second-order forward
+    /// difference `(-3 y(0) + 4 y(d) - y(2d)) / (2 d)`, `d = 1e-7 s`, of the outputs after
+    /// ramped steps with the same input derivatives (the FMU cannot step backwards).
+    /// Tolerance 1e-6 * max(1, |y'|). Both voltage laws; u does not cross zero.
+    #[test]
+    fn output_derivatives_match_finite_differences() {
+        for law in [VoltageLaw::Linear, VoltageLaw::Magnitude] {
+            for &(v, dv, u, du, w0) in &[(0.05, -20.0, 1.0, 4.0, 0.2), (-0.3, 7.0, -1.5, -2.0, -0.9), (0.01, 0.0, 2.0, 0.0, 0.0)] {
+                let mut m = model_with_start_values::<MrDamper>();
+                m.voltage_law = law;
+                m.w_start = w0;
+                m.initialize(0.0);
+                m.v_rel = v;
+                m.u = u;
+                m.v_rel_der = dv;
+                m.u_der = du;
+                let outputs = ["F", "w", "P_coil", "E_dissipated"];
+                let value = |m: &MrDamper, name: &str| match VARIABLES[vr(name) as usize].access {
+                    model_description::Access::Real { get, .. } => get(m),
+                    _ => unreachable!(),
+                };
+                let d = 1e-7;
+                let at = |tau: f64| {
+                    let mut c = m.clone();
+                    if tau > 0.0 {
+                        c.do_step(0.0, tau).unwrap();
+                    }
+                    outputs.map(|o| value(&c, o))
+                };
+                let (y0, y1, y2) = (at(0.0), at(d), at(2.0 * d));
+                for (i, o) in outputs.iter().enumerate() {
+                    let fd = (-3.0 * y0[i] + 4.0 * y1[i] - y2[i]) / (2.0 * d);
+                    let exact = m.output_derivative(vr(o), 1).unwrap();
+                    let scale = exact.abs().max(1e-3 * y0[i].abs()).max(1e-9);
+                    assert!((fd - exact).abs() <= 1e-6 * scale.max(1.0), "{law:?} v={v} {o}: fd {fd} vs exact {exact}");
+                }
+            }
+        }
+    }
+
+    /// Magnitude law at u = 0 with du != 0: d|u|/dt from the right is |du|.
+    #[test]
+    fn force_rate_at_zero_voltage_is_the_right_derivative() {
+        let mut m = model_with_start_values::<MrDamper>();
+        m.voltage_law = VoltageLaw::Magnitude;
+        m.w = 0.5;
+        m.u = 0.0;
+        m.u_der = -3.0;
+        m.v_rel = 0.0;
+        assert_eq!(m.force_rate(), m.params.k_wb * 3.0 * 0.5);
+    }
 }

@@ -1,7 +1,7 @@
 //! The quarter car's state and its [`Model`] implementation: a thin layer over
 //! [`crate::suspension`] and [`crate::road`].
 
-use crate::road::{Road, RoadKind};
+use crate::road::{Road, RoadKind, RoadSegment};
 use crate::suspension::{self, CarParameters, Propagator};
 use crate::variables::{INFO, VARIABLES};
 use fmi2_export::Model;
@@ -16,6 +16,10 @@ pub struct QuarterCar {
     // inputs
     pub f_d: f64,
     pub z_r_external: f64,
+    /// First time derivatives of the inputs for the next step (`fmi2SetRealInputDerivatives`),
+    /// 0 unless a master set them; consumed (reset to 0) by the step.
+    pub f_d_der: f64,
+    pub z_r_der: f64,
     /// Continuous states `[z_b, v_b, z_w, v_w]`.
     pub x: [f64; 4],
     pub time: f64,
@@ -32,6 +36,22 @@ impl QuarterCar {
     pub fn tyre_force(&self) -> f64 {
         self.params.k_t * (self.road_height() - self.x[2])
     }
+    /// Right time derivative of the road height at the current time: the external input's
+    /// derivative, 0 on the flat pieces of bump and step (an edge is a jump, not a slope), the
+    /// sine's slope.
+    pub fn road_rate(&self) -> f64 {
+        if self.road.kind == RoadKind::External {
+            return self.z_r_der;
+        }
+        match self.road.segment(self.time, self.z_r_external) {
+            RoadSegment::Constant(_) => 0.0,
+            RoadSegment::Sine { amplitude, omega, phase_at_t } => amplitude * omega * phase_at_t.cos(),
+        }
+    }
+    /// `[v_b, a_b, v_w, a_w]` at the current time and inputs.
+    pub fn state_rates(&self) -> [f64; 4] {
+        suspension::derivatives(&self.params, &self.x, self.f_d, self.road_height())
+    }
 }
 
 impl Model for QuarterCar {
@@ -47,6 +67,8 @@ impl Model for QuarterCar {
             road: Road { kind: RoadKind::External, height: 0.0, start: 0.0, width: 1.0, frequency: 1.0 },
             f_d: 0.0,
             z_r_external: 0.0,
+            f_d_der: 0.0,
+            z_r_der: 0.0,
             x: [0.0; 4],
             time: 0.0,
             propagator: Propagator::default(),
@@ -57,13 +79,58 @@ impl Model for QuarterCar {
         self.time = t;
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
-        let x = self.propagator.advance(&self.params, self.x, self.f_d, &self.road, self.z_r_external, t, h);
+        let ramp = self.f_d_der != 0.0 || self.z_r_der != 0.0;
+        let x = if ramp {
+            self.propagator.advance_ramp(&self.params, self.x, (self.f_d, self.f_d_der), &self.road, (self.z_r_external, self.z_r_der), t, h)
+        } else {
+            self.propagator.advance(&self.params, self.x, self.f_d, &self.road, self.z_r_external, t, h)
+        };
         if x.iter().any(|v| !v.is_finite()) {
-            return Err(format!("non-finite state {x:?} (F_d = {}, z_r = {})", self.f_d, self.z_r_external));
+            return Err(format!(
+                "non-finite state {x:?} (F_d = {}, z_r = {}, dF_d/dt = {}, dz_r/dt = {})",
+                self.f_d, self.z_r_external, self.f_d_der, self.z_r_der
+            ));
         }
         self.x = x;
         self.time = t + h;
+        if ramp {
+            // the inputs end the step at their extrapolated values; the derivatives are used up
+            self.f_d += self.f_d_der * h;
+            self.z_r_external += self.z_r_der * h;
+            self.f_d_der = 0.0;
+            self.z_r_der = 0.0;
+        }
         Ok(())
+    }
+
+    /// `F_d` and `z_r` are integrated exactly for linear inputs ([`Propagator::advance_ramp`]).
+    const MAX_INPUT_DERIVATIVE_ORDER: i32 = 1;
+    fn set_input_derivative(&mut self, vr: u32, _order: i32, value: f64) -> Result<(), String> {
+        match VARIABLES.get(vr as usize).map(|v| v.name) {
+            Some("F_d") => self.f_d_der = value,
+            Some("z_r") => self.z_r_der = value,
+            _ => return Err(format!("value reference {vr} is not an input of quarter_car")),
+        }
+        Ok(())
+    }
+    /// Exact first derivatives from eq. (3): `z' = v`, `v_b' = a_b`, `v_w' = a_w`,
+    /// `x_rel' = v_rel`, `v_rel' = a_b - a_w`, `a_b' = -(k v_rel + c_s (a_b - a_w) + F_d')/m_b`,
+    /// `z_r_used'` = [`QuarterCar::road_rate`], `F_tyre' = k_t (z_r_used' - v_w)`.
+    fn output_derivative(&self, vr: u32, _order: i32) -> Result<f64, String> {
+        let [v_b, a_b, v_w, a_w] = self.state_rates();
+        let p = &self.params;
+        Ok(match VARIABLES.get(vr as usize).map(|v| v.name) {
+            Some("z_b") => v_b,
+            Some("z_w") => v_w,
+            Some("v_b") => a_b,
+            Some("v_w") => a_w,
+            Some("x_rel") => v_b - v_w,
+            Some("v_rel") => a_b - a_w,
+            Some("a_b") => -(p.k * (v_b - v_w) + p.c_s * (a_b - a_w) + self.f_d_der) / p.m_b,
+            Some("z_r_used") => self.road_rate(),
+            Some("F_tyre") => p.k_t * (self.road_rate() - v_w),
+            _ => return Err(format!("value reference {vr} is not an output of quarter_car")),
+        })
     }
 
     /// `[z_b, v_b, z_w, v_w]`.
@@ -112,5 +179,101 @@ mod tests {
             let fd = (x1[i] - x0[i]) / h;
             assert!((fd - dx[i]).abs() <= 1e-5 * scale, "state {i}: {fd} vs {}", dx[i]);
         }
+    }
+
+    fn vr(name: &str) -> u32 {
+        VARIABLES.iter().position(|v| v.name == name).unwrap() as u32
+    }
+
+    /// The capability flags rendered into modelDescription.xml say what the model implements.
+    #[test]
+    fn declared_capabilities_match_the_implementation() {
+        let cs = INFO.co_simulation;
+        assert!(cs.can_interpolate_inputs && QuarterCar::MAX_INPUT_DERIVATIVE_ORDER == 1);
+        assert_eq!(cs.max_output_derivative_order, 1);
+        let mut m = model_with_start_values::<QuarterCar>();
+        for v in VARIABLES {
+            let r = vr(v.name);
+            let real = matches!(v.access, model_description::Access::Real { .. });
+            let is_input = v.causality == model_description::Causality::Input && real;
+            let is_output = v.causality == model_description::Causality::Output && real;
+            assert_eq!(m.set_input_derivative(r, 1, 0.0).is_ok(), is_input, "{}", v.name);
+            assert_eq!(m.output_derivative(r, 1).is_ok(), is_output, "{}", v.name);
+        }
+    }
+
+    /// A step with input derivatives is the propagator's ramped step (bitwise), ends with the
+    /// inputs at their extrapolated values and the derivatives consumed.
+    #[test]
+    fn input_derivatives_apply_to_one_step() {
+        let mut m = model_with_start_values::<QuarterCar>();
+        m.road.kind = RoadKind::External;
+        m.initialize(0.0);
+        m.x = [0.01, -0.2, 0.003, 0.5];
+        m.f_d = 120.0;
+        m.z_r_external = 0.02;
+        m.set_input_derivative(vr("F_d"), 1, -3000.0).unwrap();
+        m.set_input_derivative(vr("z_r"), 1, 0.4).unwrap();
+        let h = 2e-3;
+        let expected = Propagator::new().advance_ramp(&m.params, m.x, (120.0, -3000.0), &m.road, (0.02, 0.4), 0.0, h);
+        m.do_step(0.0, h).unwrap();
+        assert_eq!(m.x, expected);
+        assert_eq!((m.f_d, m.z_r_external, m.f_d_der, m.z_r_der), (120.0 - 3000.0 * h, 0.02 + 0.4 * h, 0.0, 0.0));
+    }
+
+    /// Output derivatives against the second-order forward difference
+    /// `(-3 y(0) + 4 y(d) - y(2d)) / (2 d)`, `d = 1e-7 s`, of ramped steps (same input
+    /// derivatives), on the external road (z_r ramping), the sine road and the bump (away from
+    /// its edges). Tolerance 1e-6 * max(1, |y'|).
+    #[test]
+    fn output_derivatives_match_finite_differences() {
+        for kind in [RoadKind::External, RoadKind::Sine, RoadKind::SquareBump] {
+            let mut m = model_with_start_values::<QuarterCar>();
+            m.road.kind = kind;
+            m.road.start = 0.1;
+            m.initialize(0.3);
+            m.x = [0.01, -0.2, 0.003, 0.5];
+            m.f_d = 120.0;
+            m.z_r_external = 0.02;
+            m.f_d_der = -3000.0;
+            m.z_r_der = 0.4;
+            let outputs = ["z_b", "z_w", "v_b", "v_w", "x_rel", "v_rel", "a_b", "z_r_used", "F_tyre"];
+            let value = |m: &QuarterCar, name: &str| match VARIABLES[vr(name) as usize].access {
+                model_description::Access::Real { get, .. } => get(m),
+                _ => unreachable!(),
+            };
+            let d = 1e-7;
+            let at = |tau: f64| {
+                let mut c = m.clone();
+                if tau > 0.0 {
+                    c.do_step(0.3, tau).unwrap();
+                }
+                outputs.map(|o| value(&c, o))
+            };
+            let (y0, y1, y2) = (at(0.0), at(d), at(2.0 * d));
+            for (i, o) in outputs.iter().enumerate() {
+                let fd = (-3.0 * y0[i] + 4.0 * y1[i] - y2[i]) / (2.0 * d);
+                let exact = m.output_derivative(vr(o), 1).unwrap();
+                assert!((fd - exact).abs() <= 1e-6 * exact.abs().max(1.0), "{kind:?} {o}: fd {fd} vs exact {exact}");
+            }
+        }
+    }
+
+    /// Road rate on the bump: 0 on the flat pieces and on the edge itself (right derivative;
+    /// the edge is a jump); the sine's slope at its start is amplitude * omega.
+    #[test]
+    fn road_rate_is_the_right_derivative() {
+        let mut m = model_with_start_values::<QuarterCar>();
+        m.road.kind = RoadKind::SquareBump;
+        for t in [0.0, m.road.start, m.road.start + 0.1, m.road.start + m.road.width] {
+            m.time = t;
+            assert_eq!(m.road_rate(), 0.0);
+        }
+        m.road.kind = RoadKind::Sine;
+        m.time = m.road.start;
+        let slope = m.road.height * std::f64::consts::TAU * m.road.frequency;
+        assert!((m.road_rate() - slope).abs() <= 1e-15 * slope);
+        m.time = m.road.start - 1e-3;
+        assert_eq!(m.road_rate(), 0.0);
     }
 }

@@ -23,7 +23,7 @@
 //!
 //! so that `x(t0 + h) = Phi(h, omega) y(t0)` with `Phi` the first four rows of `exp(A h)`.
 
-use crate::road::{Road, RoadSegment};
+use crate::road::{Road, RoadKind, RoadSegment};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -224,6 +224,109 @@ fn transition(p: &CarParameters, h: f64, omega: f64) -> Transition {
     Transition::from_fn(|i, j| d[i] * expm1[(i, j)] / d[j])
 }
 
+/// Effect of input *rates* over one step: the first four rows of columns 8 and 9 of
+/// `exp(A_r h)` for the 10-state system `[y, g_F, g_z]` that extends the augmented system of
+/// [`augmented_matrix`] with `F_d' = g_F` and `z_c' = g_z` (`g_F`, `g_z` constant). So
+/// `x(h) = [ZOH transition] y(0) + R(h) [g_F, g_z]` exactly, for `F_d` and an external `z_r`
+/// varying linearly over the step (block-triangular exponential: the first eight columns of
+/// `exp(A_r h)` are those of `exp(A h)`, which [`transition`] computes unchanged).
+///
+/// Same method as [`transition`]: balanced (the rate states in units of `F scale * omega_s`
+/// and `1` m/s), Taylor series for `|M|_1 <= 1/2`, else scaling-and-squaring Pade.
+fn ramp_transition(p: &CarParameters, h: f64, omega: f64) -> RampTransition {
+    const N: usize = AUG + 2;
+    type Square = SMatrix<f64, N, N>;
+    let d8 = balancing(p);
+    let mut d = [1.0; N];
+    d[..AUG].copy_from_slice(&d8);
+    d[AUG] = d8[4] / d8[0]; // F rate: (4, 8) entry ~ omega_s
+    d[AUG + 1] = 1.0; // z rate: (5, 9) entry ~ omega_s
+    let a8 = augmented_matrix(p, omega);
+    let a = Square::from_fn(|i, j| {
+        if i < AUG && j < AUG {
+            a8[(i, j)]
+        } else if (i, j) == (4, AUG) || (i, j) == (5, AUG + 1) {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let m = Square::from_fn(|i, j| a[(i, j)] * d[j] / d[i] * h);
+    let norm = m.one_norm();
+    if !norm.is_finite() {
+        return RampTransition::from_element(f64::NAN);
+    }
+    let e = if norm <= 0.5 {
+        let mut term = m;
+        let mut sum = m;
+        for k in 2..=20 {
+            term = term * m / f64::from(k);
+            sum += term;
+        }
+        sum // off-diagonal block: exp - I has the same entries
+    } else {
+        const MAX_NORM: f64 = 1048576.0; // 2^20
+        let squarings = if norm > MAX_NORM { (norm / MAX_NORM).log2().ceil() as i32 } else { 0 };
+        let mut e = (m * 2f64.powi(-squarings)).exp();
+        for _ in 0..squarings {
+            e = e * e;
+        }
+        e
+    };
+    RampTransition::from_fn(|i, j| d[i] * e[(i, AUG + j)] / d[AUG + j])
+}
+
+/// The rate columns of [`ramp_transition`].
+type RampTransition = SMatrix<f64, 4, 2>;
+
+/// One cached rate transition.
+#[derive(Clone, Debug)]
+struct RampEntry {
+    h_bits: u64,
+    omega_bits: u64,
+    r: RampTransition,
+}
+
+/// The pieces of a step `[t0, t0 + h]` between road edges (see [`Propagator::advance`]):
+/// `(t_road, done, len)` = time at which the road segment is evaluated, time from `t0` to the
+/// start of the piece, length of the piece. At most 8.
+fn road_pieces(road: &Road, t0: f64, h: f64) -> ([(f64, f64, f64); 8], usize) {
+    let mut out = [(0.0, 0.0, 0.0); 8];
+    let mut n = 0;
+    let t_end = t0 + h;
+    let tol = EDGE_TOLERANCE * t0.abs().max(t_end.abs()).max(1.0);
+    let mut t = t0;
+    // The last piece has length `h - (t - t0)`, not `t_end - t`: a step without edges then
+    // uses exactly `h`, the cache key of a fixed-step master, whatever the rounding of t0.
+    let mut done = 0.0;
+    // A road has at most two edges, so at most three pieces; the bound is only defensive.
+    for _ in 0..8 {
+        let mut t_road = t;
+        let mut next = road.next_discontinuity(t);
+        while let Some(edge) = next {
+            if edge - t > tol {
+                break;
+            }
+            t_road = edge;
+            next = road.next_discontinuity(edge);
+        }
+        match next {
+            Some(edge) if edge < t_end - tol => {
+                out[n] = (t_road, done, edge - t);
+                n += 1;
+                done = edge - t0;
+                t = edge;
+            }
+            _ => {
+                out[n] = (t_road, done, h - done);
+                n += 1;
+                break;
+            }
+        }
+    }
+    (out, n)
+}
+
 /// One cached transition.
 #[derive(Clone, Debug)]
 struct CacheEntry {
@@ -247,6 +350,11 @@ pub struct Propagator {
     /// Slot replaced on the next miss once the cache is full (round robin).
     #[serde(skip)]
     next_slot: usize,
+    /// Rate transitions ([`ramp_transition`]), used only with input derivatives.
+    #[serde(skip)]
+    ramp_cache: Vec<RampEntry>,
+    #[serde(skip)]
+    ramp_next_slot: usize,
 }
 
 impl Propagator {
@@ -265,6 +373,8 @@ impl Propagator {
         if self.params != Some(*p) {
             self.cache.clear();
             self.next_slot = 0;
+            self.ramp_cache.clear();
+            self.ramp_next_slot = 0;
             self.params = Some(*p);
         }
         let omega = if omega == 0.0 { 0.0 } else { omega }; // one key for 0.0 and -0.0
@@ -349,36 +459,78 @@ impl Propagator {
         if h.is_nan() || h <= 0.0 {
             return x;
         }
-        let t_end = t0 + h;
-        let tol = EDGE_TOLERANCE * t0.abs().max(t_end.abs()).max(1.0);
         let mut x = x;
-        let mut t = t0;
-        // The last piece has length `h - (t - t0)`, not `t_end - t`: a step without edges then
-        // uses exactly `h`, the cache key of a fixed-step master, whatever the rounding of t0.
-        let mut done = 0.0;
-        // A road has at most two edges, so at most three pieces; the bound is only defensive.
-        for _ in 0..8 {
-            let mut t_road = t;
-            let mut next = road.next_discontinuity(t);
-            while let Some(edge) = next {
-                if edge - t > tol {
-                    break;
-                }
-                t_road = edge;
-                next = road.next_discontinuity(edge);
-            }
-            let segment = road.segment(t_road, z_r_external);
-            match next {
-                Some(edge) if edge < t_end - tol => {
-                    x = self.advance_segment(p, x, f_d, segment, edge - t);
-                    done = edge - t0;
-                    t = edge;
-                }
-                _ => {
-                    x = self.advance_segment(p, x, f_d, segment, h - done);
-                    break;
-                }
-            }
+        let (pieces, n) = road_pieces(road, t0, h);
+        for &(t_road, _, len) in &pieces[..n] {
+            x = self.advance_segment(p, x, f_d, road.segment(t_road, z_r_external), len);
+        }
+        x
+    }
+
+    /// The rate transition for `(h, omega)` ([`ramp_transition`]), cached like [`Self::transition`].
+    fn ramp(&mut self, p: &CarParameters, h: f64, omega: f64) -> RampTransition {
+        if self.params != Some(*p) {
+            self.cache.clear();
+            self.next_slot = 0;
+            self.ramp_cache.clear();
+            self.ramp_next_slot = 0;
+            self.params = Some(*p);
+        }
+        let omega = if omega == 0.0 { 0.0 } else { omega };
+        let (h_bits, omega_bits) = (h.to_bits(), omega.to_bits());
+        if let Some(e) = self.ramp_cache.iter().find(|e| e.h_bits == h_bits && e.omega_bits == omega_bits) {
+            return e.r;
+        }
+        let r = ramp_transition(p, h, omega);
+        let entry = RampEntry { h_bits, omega_bits, r };
+        if self.ramp_cache.len() < CACHE_SIZE {
+            self.ramp_cache.push(entry);
+        } else {
+            self.ramp_cache[self.ramp_next_slot] = entry;
+            self.ramp_next_slot = (self.ramp_next_slot + 1) % CACHE_SIZE;
+        }
+        r
+    }
+
+    /// [`Self::advance`] with `F_d` and the external road input varying linearly over the
+    /// step: `F_d(t0 + tau) = f_d + f_d_rate tau`, `z_r(t0 + tau) = z_r_external + z_r_rate tau`
+    /// (`z_r_rate` matters only for the external road). Exact: each piece between road edges
+    /// is the zero-order-hold transition from the inputs at the piece's start plus the rate
+    /// transition [`ramp_transition`] times the rates.
+    ///
+    /// With both rates 0 this is [`Self::advance`] (same code path, bit for bit).
+    #[allow(clippy::too_many_arguments)]
+    pub fn advance_ramp(
+        &mut self,
+        p: &CarParameters,
+        x: [f64; 4],
+        (f_d, f_d_rate): (f64, f64),
+        road: &Road,
+        (z_r_external, z_r_rate): (f64, f64),
+        t0: f64,
+        h: f64,
+    ) -> [f64; 4] {
+        if f_d_rate == 0.0 && z_r_rate == 0.0 {
+            return self.advance(p, x, f_d, road, z_r_external, t0, h);
+        }
+        if h.is_nan() || h <= 0.0 {
+            return x;
+        }
+        let z_rate = if road.kind == RoadKind::External { z_r_rate } else { 0.0 };
+        let mut x = x;
+        let (pieces, n) = road_pieces(road, t0, h);
+        for &(t_road, done, len) in &pieces[..n] {
+            let f = f_d + f_d_rate * done;
+            let segment = road.segment(t_road, z_r_external + z_r_rate * done);
+            let omega = match segment {
+                RoadSegment::Sine { omega, .. } => omega,
+                RoadSegment::Constant(_) => 0.0,
+            };
+            x = self.advance_segment(p, x, f, segment, len);
+            let r = self.ramp(p, len, omega);
+            let g = SVector::<f64, 2>::new(f_d_rate, z_rate);
+            let dx = r * g;
+            x = [x[0] + dx[0], x[1] + dx[1], x[2] + dx[2], x[3] + dx[3]];
         }
         x
     }
@@ -780,5 +932,141 @@ mod tests {
             e.is_finite() && e <= 2.0 * mechanical_energy(&CAR, &x0, 0.0),
             "{x:?}"
         );
+    }
+
+    // --- advance_ramp (linear F_d and external z_r over a step) ----------------------------
+
+    /// RK4 on `derivatives` with F_d(t) = f0 + gf (t - t0) and external z_r(t) = z0 + gz (t - t0)
+    /// (ignored unless the road is external), split at the road edges like [`rk4`].
+    #[allow(clippy::too_many_arguments)]
+    fn rk4_ramp(p: &CarParameters, x0: [f64; 4], (f0, gf): (f64, f64), road: &Road, (z0, gz): (f64, f64), t0: f64, t1: f64, dt: f64) -> [f64; 4] {
+        let mut edges = vec![t0];
+        let mut t = t0;
+        while let Some(e) = road.next_discontinuity(t) {
+            if e >= t1 {
+                break;
+            }
+            edges.push(e);
+            t = e;
+        }
+        edges.push(t1);
+        let mut x = x0;
+        for piece in edges.windows(2) {
+            let (a, b) = (piece[0], piece[1]);
+            let zr = |t: f64| {
+                let ext = z0 + gz * (t - t0);
+                if t < b || road.kind == RoadKind::Sine || road.kind == RoadKind::External {
+                    road.z_r(t, ext)
+                } else {
+                    road.z_r(a, ext)
+                }
+            };
+            let f = |t: f64, x: &[f64; 4]| derivatives(p, x, f0 + gf * (t - t0), zr(t));
+            let n = ((b - a) / dt).ceil().max(1.0) as usize;
+            let h = (b - a) / n as f64;
+            for i in 0..n {
+                let t = a + i as f64 * h;
+                let add = |x: &[f64; 4], k: &[f64; 4], s: f64| std::array::from_fn::<f64, 4, _>(|j| x[j] + s * k[j]);
+                let k1 = f(t, &x);
+                let k2 = f(t + 0.5 * h, &add(&x, &k1, 0.5 * h));
+                let k3 = f(t + 0.5 * h, &add(&x, &k2, 0.5 * h));
+                // last stage of the piece: left limit of the road (see rk4)
+                let t4 = if i + 1 == n { b } else { t + h };
+                let k4 = {
+                    let xs = add(&x, &k3, h);
+                    let z = if i + 1 == n && road.kind != RoadKind::Sine && road.kind != RoadKind::External {
+                        road.z_r(a, 0.0)
+                    } else {
+                        zr(t4)
+                    };
+                    derivatives(p, &xs, f0 + gf * (t4 - t0), z)
+                };
+                x = std::array::from_fn(|j| x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]));
+            }
+        }
+        x
+    }
+
+    /// No rates: advance_ramp is advance, bit for bit, on every road and across edges.
+    #[test]
+    fn advance_ramp_without_rates_is_advance() {
+        for kind in [RoadKind::External, RoadKind::SquareBump, RoadKind::Step, RoadKind::Sine] {
+            let r = road(kind);
+            let x0 = [0.004, -0.03, -0.002, 0.05];
+            for &(t0, h) in &[(0.0, 1e-3), (0.29, 0.02), (0.25, 0.3), (1.0, 7e-3)] {
+                let a = Propagator::new().advance(&CAR, x0, 120.0, &r, 0.01, t0, h);
+                let b = Propagator::new().advance_ramp(&CAR, x0, (120.0, 0.0), &r, (0.01, 0.0), t0, h);
+                assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{kind:?} t0={t0} h={h}");
+            }
+        }
+    }
+
+    /// One advance_ramp over 1.2 s (with the edges of bump/step inside) vs RK4 with
+    /// dt = 2e-5 s. F_d ramps by 2000 N/s, the external road by 0.05 m/s. Every road kind,
+    /// c_s in {0, 1500}. Tolerance 1e-10 relative (state_error).
+    #[test]
+    fn advance_ramp_matches_fine_rk4() {
+        let x0 = [0.004, -0.03, -0.002, 0.05];
+        for kind in [RoadKind::External, RoadKind::SquareBump, RoadKind::Step, RoadKind::Sine] {
+            for &c_s in &[0.0, 1500.0] {
+                for &(f, gf, gz) in &[(0.0, 2000.0, 0.05), (350.0, -900.0, -0.02), (10.0, 0.0, 0.05)] {
+                    let p = CarParameters { c_s, ..CAR };
+                    let r = road(kind);
+                    let (t0, t1) = (0.1, 1.3);
+                    let x = Propagator::new().advance_ramp(&p, x0, (f, gf), &r, (0.013, gz), t0, t1 - t0);
+                    let x_ref = rk4_ramp(&p, x0, (f, gf), &r, (0.013, gz), t0, t1, 2e-5);
+                    let err = state_error(&x, &x_ref);
+                    assert!(err <= 1e-10, "{kind:?} c_s={c_s} gf={gf} gz={gz}: {err:e}\n{x:?}\n{x_ref:?}");
+                }
+            }
+        }
+    }
+
+    /// A master stepping F_d(t) = 100 + 5000 t as value + rate at each of 1000 steps of 1 ms
+    /// (across both bump edges) gets the same state as one ramped 1 s step (1e-11 relative),
+    /// and the rate cache stays bounded.
+    #[test]
+    fn many_ramped_steps_equal_one_big_ramped_step() {
+        let p = CarParameters { c_s: 800.0, ..CAR };
+        let r = road(RoadKind::SquareBump);
+        let big = Propagator::new().advance_ramp(&p, [0.0; 4], (100.0, 5000.0), &r, (0.0, 0.0), 0.0, 1.0);
+        let mut prop = Propagator::new();
+        let mut x = [0.0; 4];
+        let h = 1e-3;
+        for i in 0..1000 {
+            let t = i as f64 * h;
+            x = prop.advance_ramp(&p, x, (100.0 + 5000.0 * t, 5000.0), &r, (0.0, 0.0), t, h);
+        }
+        let err = state_error(&x, &big);
+        assert!(err <= 1e-11, "{err:e}");
+        assert!(prop.ramp_cache.len() <= CACHE_SIZE && prop.cached_matrices() <= CACHE_SIZE);
+        // a parameter change clears both caches
+        let _ = prop.advance_ramp(&CAR, x, (1.0, 1.0), &r, (0.0, 0.0), 1.0, h);
+        assert_eq!((prop.ramp_cache.len(), prop.cached_matrices()), (1, 1));
+    }
+
+    /// Rate transition on its own: with a pure F_d rate g from rest and a still road, the
+    /// response equals the zero-order-hold responses integrated: x_ramp(h) =
+    /// integral_0^h x_step(s) ds * g / F (superposition of steps), checked against a
+    /// 2000-panel Simpson rule of the exact step response (1e-9 relative).
+    #[test]
+    fn rate_transition_is_the_integral_of_the_step_response() {
+        let r = road(RoadKind::External);
+        let h = 0.05;
+        let ramp = Propagator::new().advance_ramp(&CAR, [0.0; 4], (0.0, 1.0), &r, (0.0, 0.0), 0.0, h);
+        let mut prop = Propagator::new();
+        let n = 2000;
+        let ds = h / n as f64;
+        let mut acc = [0.0; 4];
+        for i in 0..=n {
+            let s = i as f64 * ds;
+            let wgt = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let y = if s > 0.0 { prop.advance(&CAR, [0.0; 4], 1.0, &r, 0.0, 0.0, s) } else { [0.0; 4] };
+            for j in 0..4 {
+                acc[j] += wgt * y[j] * ds / 3.0;
+            }
+        }
+        let err = state_error(&ramp, &acc);
+        assert!(err <= 1e-9, "{err:e}: {ramp:?} vs {acc:?}");
     }
 }

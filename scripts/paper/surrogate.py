@@ -90,6 +90,13 @@ def simulate_bump(car: dict, damper: dict, u, t_end: float, h: float = 1e-3,
     Z = np.empty((n_keep, N))
     Fs = np.empty((n_keep, N))
     g0, g1 = Gam[:, 0:1], Gam[:, 1:2]
+    with np.errstate(over="ignore", invalid="ignore"):
+        _loop(n, x, w, k_d, gain, rho, h, Phi, g0, g1, zr, keep_every, Z, Fs)
+    return t[::keep_every], Z, Fs
+
+
+def _loop(n, x, w, k_d, gain, rho, h, Phi, g0, g1, zr, keep_every, Z, Fs):
+    """The master loop (candidates that go unstable produce inf/nan, later rejected)."""
     for i in range(n + 1):
         v = x[1] - x[3]
         F = k_d * v + gain * w
@@ -101,7 +108,6 @@ def simulate_bump(car: dict, damper: dict, u, t_end: float, h: float = 1e-3,
         s = np.where(v < 0.0, -1.0, 1.0)
         w = s + (w - s) * np.exp(-rho * np.abs(v) * h)
         x = Phi @ x + g0 * F + g1 * zr[i]
-    return t[::keep_every], Z, Fs
 
 
 def dahl_w(v: np.ndarray, rho, h: float, w0: float = 0.0) -> np.ndarray:

@@ -110,7 +110,7 @@ class Waveform:
                 "pos_square": D * U * U, "sym_square": U * U}[self.kind]
 
     def edges(self, t_end: float) -> list[tuple[float, float, float]]:
-        """``(t, u_before, u_after)`` of the jumps of the square kinds in ``(0, t_end)``."""
+        """``(t, u_before, u_after)`` of the jumps of the square kinds in ``(0, t_end]``."""
         if "square" not in self.kind:
             return []
         lo = 0.0 if self.kind == "pos_square" else -self.U
@@ -119,7 +119,7 @@ class Waveform:
         while True:
             for frac, before, after in ((0.0, lo, self.U), (self.duty, self.U, lo)):
                 t = (n + frac - self.phi) / self.f
-                if 0.0 < t < t_end - 1e-12:
+                if 0.0 < t <= t_end + 1e-12:
                     out.append((t, before, after))
             if (n - self.phi) / self.f > t_end:
                 break

@@ -1,0 +1,142 @@
+//! Helpers for the benchmarks (`benches/*.rs`, run by `scripts/bench`): timing with
+//! repetitions, heap and RSS measurements, a minimal JSON writer, FMU paths.
+//!
+//! Nothing here asserts on time: the numbers are reported, never tested.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Nanoseconds per iteration over `reps` repetitions of `iters` iterations each.
+#[derive(Clone, Debug)]
+pub struct Timing {
+    pub median_ns: f64,
+    pub min_ns: f64,
+    pub max_ns: f64,
+    pub reps: usize,
+    pub iters: u64,
+}
+
+/// Run `f(iters)` `reps` times (after one warm-up run) and report ns per iteration.
+pub fn time_per_iter(mut f: impl FnMut(u64), iters: u64, reps: usize) -> Timing {
+    f(iters.min(10_000).max(1));
+    let mut v: Vec<f64> = (0..reps.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            f(iters);
+            t.elapsed().as_secs_f64() * 1e9 / iters as f64
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    Timing { median_ns: v[v.len() / 2], min_ns: v[0], max_ns: v[v.len() - 1], reps: v.len(), iters }
+}
+
+#[repr(C)]
+#[derive(Default)]
+struct Mallinfo2 {
+    arena: usize,
+    ordblks: usize,
+    smblks: usize,
+    hblks: usize,
+    hblkhd: usize,
+    usmblks: usize,
+    fsmblks: usize,
+    uordblks: usize,
+    fordblks: usize,
+    keepcost: usize,
+}
+
+unsafe extern "C" {
+    fn mallinfo2() -> Mallinfo2;
+}
+
+/// Bytes of heap in use in this process (glibc `mallinfo2`: allocated ordinary blocks plus
+/// mmap'ed blocks). Counts every malloc of the process, the FMUs' shared libraries included
+/// (Rust's default allocator in a cdylib is the system malloc).
+pub fn heap_in_use() -> usize {
+    // SAFETY: glibc >= 2.33, no arguments, returns a struct by value.
+    let m = unsafe { mallinfo2() };
+    m.uordblks + m.hblkhd
+}
+
+/// Resident set size of this process [bytes] (`/proc/self/statm`).
+pub fn rss_bytes() -> usize {
+    let s = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
+    let pages: usize = s.split_whitespace().nth(1).and_then(|x| x.parse().ok()).unwrap_or(0);
+    pages * 4096
+}
+
+/// The packaged FMUs: `$FMU_DIST_DIR` or `<repo>/dist`.
+pub fn dist() -> PathBuf {
+    match std::env::var_os("FMU_DIST_DIR") {
+        Some(d) if !d.is_empty() => PathBuf::from(d),
+        _ => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("dist"),
+    }
+}
+
+/// `--out FILE` from the command line (cargo bench adds `--bench`, ignored).
+pub fn out_arg() -> Option<PathBuf> {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter().position(|a| a == "--out").and_then(|i| args.get(i + 1)).map(PathBuf::from)
+}
+
+/// `--quick` on the command line: fewer repetitions (for a smoke run).
+pub fn quick() -> bool {
+    std::env::args().any(|a| a == "--quick")
+}
+
+/// A JSON value (enough for the benchmark reports).
+#[derive(Clone, Debug)]
+pub enum Json {
+    Num(f64),
+    Str(String),
+    Arr(Vec<Json>),
+    Obj(Vec<(String, Json)>),
+}
+
+impl Json {
+    pub fn obj(fields: Vec<(&str, Json)>) -> Json {
+        Json::Obj(fields.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+    }
+    pub fn render(&self) -> String {
+        match self {
+            Json::Num(x) if x.is_finite() => format!("{x:?}"),
+            Json::Num(_) => "null".into(),
+            Json::Str(s) => format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\"")),
+            Json::Arr(v) => format!("[{}]", v.iter().map(Json::render).collect::<Vec<_>>().join(", ")),
+            Json::Obj(v) => format!("{{{}}}", v.iter().map(|(k, x)| format!("\"{k}\": {}", x.render())).collect::<Vec<_>>().join(", ")),
+        }
+    }
+}
+
+impl From<f64> for Json {
+    fn from(x: f64) -> Json {
+        Json::Num(x)
+    }
+}
+impl From<usize> for Json {
+    fn from(x: usize) -> Json {
+        Json::Num(x as f64)
+    }
+}
+impl From<&str> for Json {
+    fn from(s: &str) -> Json {
+        Json::Str(s.to_string())
+    }
+}
+impl From<&Timing> for Json {
+    fn from(t: &Timing) -> Json {
+        Json::obj(vec![("median_ns", t.median_ns.into()), ("min_ns", t.min_ns.into()), ("max_ns", t.max_ns.into()), ("reps", t.reps.into()), ("iters", (t.iters as f64).into())])
+    }
+}
+
+/// Write `j` to `--out` (if given) and print it.
+pub fn emit(j: &Json) {
+    let text = j.render();
+    println!("{text}");
+    if let Some(p) = out_arg() {
+        if let Some(d) = p.parent() {
+            let _ = std::fs::create_dir_all(d);
+        }
+        std::fs::write(&p, text + "\n").unwrap_or_else(|e| panic!("cannot write {}: {e}", p.display()));
+    }
+}

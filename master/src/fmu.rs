@@ -1,0 +1,246 @@
+//! Loading an FMI 2.0 Co-Simulation `.fmu` with `libloading` and driving its instances
+//! through the C ABI.
+//!
+//! [`Fmu::load`] unzips the archive into a temporary directory (removed on drop), parses
+//! `modelDescription.xml`, opens `binaries/linux64/<modelIdentifier>.so` and resolves the
+//! functions a master calls. [`Slave`] is one instance: `fmi2Instantiate` with a logger that
+//! prints warnings and errors to stderr (fmi-sys's C `callback_logger_handler`, which formats
+//! the printf-style message, forwarding to the `log` crate) and calloc/free for the memory
+//! callbacks; every call's status is checked and turned into an [`Error`] naming the function.
+
+#![allow(non_snake_case)]
+
+use crate::md::{ModelDescription, VarType};
+use crate::{Error, err};
+use fmi2_export::types::*;
+use std::ffi::{CString, c_void};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+type Instantiate = unsafe extern "C" fn(fmi2String, fmi2Type, fmi2String, fmi2String, *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component;
+type FreeInstance = unsafe extern "C" fn(fmi2Component);
+type SetupExperiment = unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status;
+type Simple = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+type GetReal = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status;
+type SetReal = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
+type SetInteger = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
+type SetBoolean = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status;
+type SetInputDerivatives = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *const fmi2Real) -> fmi2Status;
+type GetOutputDerivatives = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *mut fmi2Real) -> fmi2Status;
+type DoStep = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
+
+/// The FMI functions of one shared library that a master calls.
+pub struct Api {
+    pub fmi2Instantiate: Instantiate,
+    pub fmi2FreeInstance: FreeInstance,
+    pub fmi2SetupExperiment: SetupExperiment,
+    pub fmi2EnterInitializationMode: Simple,
+    pub fmi2ExitInitializationMode: Simple,
+    pub fmi2Terminate: Simple,
+    pub fmi2GetReal: GetReal,
+    pub fmi2SetReal: SetReal,
+    pub fmi2SetInteger: SetInteger,
+    pub fmi2SetBoolean: SetBoolean,
+    pub fmi2SetRealInputDerivatives: SetInputDerivatives,
+    pub fmi2GetRealOutputDerivatives: GetOutputDerivatives,
+    pub fmi2DoStep: DoStep,
+}
+
+/// A loaded FMU: extracted archive, model description, shared library (kept open while any
+/// of its instances lives).
+pub struct Fmu {
+    pub path: PathBuf,
+    pub md: ModelDescription,
+    pub api: Api,
+    resource_uri: CString,
+    guid: CString,
+    _lib: libloading::Library,
+    _dir: tempfile::TempDir,
+}
+
+// SAFETY: plain function pointers and a library handle; instances are not shared between
+// threads by this master (each Slave is used from one thread at a time).
+unsafe impl Send for Fmu {}
+unsafe impl Sync for Fmu {}
+
+/// Unzip `archive` into `dir`.
+pub fn unzip(archive: &Path, dir: &Path) -> Result<(), Error> {
+    let f = std::fs::File::open(archive).map_err(|e| err(format!("cannot open {}: {e}", archive.display())))?;
+    let mut z = zip::ZipArchive::new(f).map_err(|e| err(format!("{} is not a zip archive: {e}", archive.display())))?;
+    z.extract(dir).map_err(|e| err(format!("cannot unzip {}: {e}", archive.display())))
+}
+
+macro_rules! sym {
+    ($lib:expr, $path:expr; $($f:ident),* $(,)?) => {
+        Api { $(
+            // SAFETY: the symbol has the FMI 2.0 signature of the type alias (fmi2Functions.h).
+            $f: *unsafe { $lib.get::<_>(concat!(stringify!($f), "\0").as_bytes()) }
+                .map_err(|e| err(format!("{}: the shared library does not export {}: {e}", $path.display(), stringify!($f))))?,
+        )* }
+    };
+}
+
+impl Fmu {
+    /// Extract and open the `.fmu` at `path`.
+    pub fn load(path: impl AsRef<Path>) -> Result<Arc<Fmu>, Error> {
+        let path = path.as_ref().to_path_buf();
+        let dir = tempfile::Builder::new().prefix("fmu-master-").tempdir().map_err(|e| err(format!("cannot create a temporary directory: {e}")))?;
+        unzip(&path, dir.path())?;
+        let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml")).map_err(|e| err(format!("{}: no modelDescription.xml: {e}", path.display())))?;
+        let md = ModelDescription::parse(&xml).map_err(|e| err(format!("{}: {e}", path.display())))?;
+        let so = dir.path().join("binaries").join("linux64").join(format!("{}.so", md.model_identifier));
+        // SAFETY: loading the FMU's library runs its initializers, the FMI contract.
+        let lib = unsafe { libloading::Library::new(&so) }.map_err(|e| err(format!("cannot load {}: {e}", so.display())))?;
+        let api = sym!(lib, so;
+            fmi2Instantiate, fmi2FreeInstance, fmi2SetupExperiment, fmi2EnterInitializationMode,
+            fmi2ExitInitializationMode, fmi2Terminate, fmi2GetReal, fmi2SetReal, fmi2SetInteger,
+            fmi2SetBoolean, fmi2SetRealInputDerivatives, fmi2GetRealOutputDerivatives, fmi2DoStep,
+        );
+        let resource_uri = CString::new(format!("file://{}/resources", dir.path().display())).map_err(|_| err("bad path"))?;
+        let guid = CString::new(md.guid.clone()).map_err(|_| err("GUID contains NUL"))?;
+        Ok(Arc::new(Fmu { path, md, api, resource_uri, guid, _lib: lib, _dir: dir }))
+    }
+}
+
+unsafe extern "C" {
+    fn calloc(n: usize, size: usize) -> *mut c_void;
+    fn free(p: *mut c_void);
+}
+unsafe extern "C" fn fmi_calloc(n: usize, size: usize) -> *mut c_void {
+    unsafe { calloc(n, size) }
+}
+unsafe extern "C" fn fmi_free(p: *mut c_void) {
+    unsafe { free(p) }
+}
+
+/// The callbacks handed to every instance. `fmi_sys`'s handler formats the message and passes
+/// it to the `log` crate (target = instance name); see [`crate::StderrLog`].
+fn callbacks() -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: Some(fmi_calloc),
+        freeMemory: Some(fmi_free),
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    }
+}
+
+fn check(status: fmi2Status, what: &str, name: &str) -> Result<(), Error> {
+    if status == fmi2OK || status == fmi2Warning {
+        Ok(())
+    } else {
+        Err(err(format!("{name}: {what} returned {} (see the FMU's log above)", status_name(status))))
+    }
+}
+
+/// One instance of an [`Fmu`].
+pub struct Slave {
+    pub fmu: Arc<Fmu>,
+    pub name: String,
+    c: fmi2Component,
+    callbacks: Box<fmi2CallbackFunctions>,
+    _cname: CString,
+    initialized: std::cell::Cell<bool>,
+}
+
+// SAFETY: see Fmu; an instance is used from one thread at a time.
+unsafe impl Send for Slave {}
+
+impl Slave {
+    /// `fmi2Instantiate` (Co-Simulation, not visible, debug logging off).
+    pub fn instantiate(fmu: &Arc<Fmu>, name: &str) -> Result<Slave, Error> {
+        let cname = CString::new(name).map_err(|_| err("instance name contains NUL"))?;
+        let callbacks = Box::new(callbacks());
+        // SAFETY: valid NUL-terminated strings and callbacks that outlive the instance (boxed,
+        // owned by the Slave).
+        let c = unsafe {
+            (fmu.api.fmi2Instantiate)(cname.as_ptr(), fmi2CoSimulation, fmu.guid.as_ptr(), fmu.resource_uri.as_ptr(), &*callbacks, fmi2False, fmi2False)
+        };
+        if c.is_null() {
+            return Err(err(format!("{name}: fmi2Instantiate of {} failed (see the FMU's log above)", fmu.path.display())));
+        }
+        Ok(Slave { fmu: fmu.clone(), name: name.to_string(), c, callbacks, _cname: cname, initialized: std::cell::Cell::new(false) })
+    }
+
+    /// The raw component, for benchmarks that call the C API directly.
+    pub fn component(&self) -> fmi2Component {
+        self.c
+    }
+    pub fn api(&self) -> &Api {
+        &self.fmu.api
+    }
+    pub fn md(&self) -> &ModelDescription {
+        &self.fmu.md
+    }
+
+    pub fn setup_experiment(&self, t0: f64, stop: Option<f64>) -> Result<(), Error> {
+        let s = unsafe { (self.api().fmi2SetupExperiment)(self.c, fmi2False, 0.0, t0, stop.is_some() as fmi2Boolean, stop.unwrap_or(0.0)) };
+        check(s, "fmi2SetupExperiment", &self.name)
+    }
+    pub fn enter_initialization_mode(&self) -> Result<(), Error> {
+        check(unsafe { (self.api().fmi2EnterInitializationMode)(self.c) }, "fmi2EnterInitializationMode", &self.name)
+    }
+    pub fn exit_initialization_mode(&self) -> Result<(), Error> {
+        check(unsafe { (self.api().fmi2ExitInitializationMode)(self.c) }, "fmi2ExitInitializationMode", &self.name)?;
+        self.initialized.set(true);
+        Ok(())
+    }
+    /// Set a variable by name from its text value (`1`, `0.05`, `true`), by its type.
+    pub fn set_by_name(&self, var: &str, value: &str) -> Result<(), Error> {
+        let v = self.md().variable(var).map_err(|e| err(format!("{}: {e}", self.name)))?;
+        let bad = |t: &str| err(format!("{}.{var}: `{value}` is not a valid {t}", self.name));
+        let vr = [v.value_reference];
+        match v.var_type {
+            VarType::Real => self.set_real(&vr, &[value.trim().parse::<f64>().map_err(|_| bad("Real"))?]),
+            VarType::Integer | VarType::Enumeration => {
+                let x = [value.trim().parse::<i32>().map_err(|_| bad("Integer"))?];
+                check(unsafe { (self.api().fmi2SetInteger)(self.c, vr.as_ptr(), 1, x.as_ptr()) }, "fmi2SetInteger", &self.name)
+            }
+            VarType::Boolean => {
+                let x = match value.trim() {
+                    "true" | "1" => [fmi2True],
+                    "false" | "0" => [fmi2False],
+                    _ => return Err(bad("Boolean")),
+                };
+                check(unsafe { (self.api().fmi2SetBoolean)(self.c, vr.as_ptr(), 1, x.as_ptr()) }, "fmi2SetBoolean", &self.name)
+            }
+            VarType::String => Err(err(format!("{}.{var}: String variables are not supported by this master", self.name))),
+        }
+    }
+    #[inline]
+    pub fn set_real(&self, vr: &[u32], values: &[f64]) -> Result<(), Error> {
+        debug_assert_eq!(vr.len(), values.len());
+        check(unsafe { (self.api().fmi2SetReal)(self.c, vr.as_ptr(), vr.len(), values.as_ptr()) }, "fmi2SetReal", &self.name)
+    }
+    #[inline]
+    pub fn get_real(&self, vr: &[u32], out: &mut [f64]) -> Result<(), Error> {
+        debug_assert_eq!(vr.len(), out.len());
+        check(unsafe { (self.api().fmi2GetReal)(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }, "fmi2GetReal", &self.name)
+    }
+    #[inline]
+    pub fn set_real_input_derivatives(&self, vr: &[u32], order: &[i32], values: &[f64]) -> Result<(), Error> {
+        check(unsafe { (self.api().fmi2SetRealInputDerivatives)(self.c, vr.as_ptr(), vr.len(), order.as_ptr(), values.as_ptr()) }, "fmi2SetRealInputDerivatives", &self.name)
+    }
+    #[inline]
+    pub fn get_real_output_derivatives(&self, vr: &[u32], order: &[i32], out: &mut [f64]) -> Result<(), Error> {
+        check(unsafe { (self.api().fmi2GetRealOutputDerivatives)(self.c, vr.as_ptr(), vr.len(), order.as_ptr(), out.as_mut_ptr()) }, "fmi2GetRealOutputDerivatives", &self.name)
+    }
+    #[inline]
+    pub fn do_step(&self, t: f64, h: f64) -> Result<(), Error> {
+        check(unsafe { (self.api().fmi2DoStep)(self.c, t, h, fmi2True) }, "fmi2DoStep", &self.name)
+    }
+}
+
+impl Drop for Slave {
+    fn drop(&mut self) {
+        // SAFETY: a live instance of this library, freed once; terminated only after
+        // initialization (a failed step leaves it in Error, where terminate logs and fails: ignored).
+        unsafe {
+            if self.initialized.get() {
+                (self.fmu.api.fmi2Terminate)(self.c);
+            }
+            (self.fmu.api.fmi2FreeInstance)(self.c);
+        }
+        let _ = &self.callbacks;
+    }
+}

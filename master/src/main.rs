@@ -1,0 +1,183 @@
+//! `fmu-master simulate`: co-simulate an `.ssp` or FMUs with a connection list, write CSV.
+//! Run `fmu-master --help` for the options.
+
+use fmu_master::system::{Interpolation, Options, Record, SystemBuilder};
+use fmu_master::{Error, err, ssp};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+const HELP: &str = "\
+fmu-master: fixed-step FMI 2.0 Co-Simulation master (Jacobi)
+
+USAGE:
+  fmu-master simulate SYSTEM.ssp [OPTIONS]
+  fmu-master simulate --fmu NAME=FILE.fmu ... (--connect FROM=TO ... | --connections FILE) [OPTIONS]
+
+SYSTEM:
+  SYSTEM.ssp              an SSP 1.0 archive: its FMUs, connections, parameter values and
+                          DefaultExperiment (as written by scripts/make_ssp.py)
+  --fmu NAME=FILE         an FMU instance called NAME (repeatable)
+  --connect FROM=TO       connect output FROM to input TO, both COMPONENT.VARIABLE (repeatable),
+                          e.g. --connect car.v_rel=damper.v_rel --connect damper.F=car.F_d
+  --connections FILE      connections, one `FROM TO` (or FROM=TO) per line, `#` comments
+
+OPTIONS:
+  --param COMP.VAR=VALUE  set a parameter or an input's start value before initialization
+                          (repeatable; applied after the SSP's own parameter values)
+  --start T0              start time [s] (default: SSP/FMU DefaultExperiment, else 0)
+  --stop T_END            stop time [s] (default: SSP DefaultExperiment, else the first FMU's)
+  --step H                communication step [s] (default: the first FMU's DefaultExperiment stepSize)
+  --interpolation MODE    zoh (default: inputs held over a step, exact zero-order hold) or
+                          ramp (first-order extrapolation: each connected input gets the exact
+                          derivative of its output, fmi2SetRealInputDerivatives)
+  --record WHAT           all (default: every Real output and input), none, or a comma list
+                          of COMP.VAR
+  --every K               record every K-th communication point (default 1; the last always)
+  --output FILE.csv       where to write the CSV (default: - = stdout)
+  --quiet                 no summary on stderr
+  --verbose               also print the FMUs' info messages
+";
+
+fn parse_args(args: &[String]) -> Result<(), Error> {
+    if args.is_empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help" {
+        print!("{HELP}");
+        return Ok(());
+    }
+    if args[0] != "simulate" {
+        return Err(err(format!("unknown command `{}` (try --help)", args[0])));
+    }
+    let mut ssp_path: Option<PathBuf> = None;
+    let mut fmus: Vec<(String, PathBuf)> = Vec::new();
+    let mut connections: Vec<(String, String)> = Vec::new();
+    let mut params: Vec<(String, String)> = Vec::new();
+    let (mut start, mut stop, mut step) = (None::<f64>, None::<f64>, None::<f64>);
+    let mut interpolation = Interpolation::Zoh;
+    let mut record = Record::All;
+    let mut every = 1usize;
+    let mut output = PathBuf::from("-");
+    let (mut quiet, mut verbose) = (false, false);
+    let mut i = 1;
+    let next = |i: &mut usize, flag: &str| -> Result<String, Error> {
+        *i += 1;
+        args.get(*i).cloned().ok_or_else(|| err(format!("{flag} needs a value")))
+    };
+    let num = |s: String, flag: &str| s.parse::<f64>().map_err(|_| err(format!("{flag}: `{s}` is not a number")));
+    let pair = |s: &str, flag: &str| -> Result<(String, String), Error> {
+        let (a, b) = s.split_once('=').ok_or_else(|| err(format!("{flag}: `{s}` is not A=B")))?;
+        Ok((a.trim().to_string(), b.trim().to_string()))
+    };
+    while i < args.len() {
+        let a = args[i].as_str();
+        match a {
+            "--fmu" => {
+                let (n, p) = pair(&next(&mut i, a)?, a)?;
+                fmus.push((n, PathBuf::from(p)));
+            }
+            "--connect" => connections.push(pair(&next(&mut i, a)?, a)?),
+            "--connections" => {
+                let f = next(&mut i, a)?;
+                let text = std::fs::read_to_string(&f).map_err(|e| err(format!("--connections {f}: {e}")))?;
+                for (k, line) in text.lines().enumerate() {
+                    let line = line.split('#').next().unwrap_or("").trim();
+                    if line.is_empty() {
+                        continue;
+                    }
+                    let parts: Vec<&str> = line.split(|c: char| c.is_whitespace() || c == '=').filter(|s| !s.is_empty()).collect();
+                    if parts.len() != 2 {
+                        return Err(err(format!("{f}:{}: expected `FROM TO`, got `{line}`", k + 1)));
+                    }
+                    connections.push((parts[0].to_string(), parts[1].to_string()));
+                }
+            }
+            "--param" => params.push(pair(&next(&mut i, a)?, a)?),
+            "--start" => start = Some(num(next(&mut i, a)?, a)?),
+            "--stop" => stop = Some(num(next(&mut i, a)?, a)?),
+            "--step" => step = Some(num(next(&mut i, a)?, a)?),
+            "--interpolation" => interpolation = next(&mut i, a)?.parse()?,
+            "--record" => {
+                record = match next(&mut i, a)?.as_str() {
+                    "all" => Record::All,
+                    "none" => Record::None,
+                    list => Record::Vars(list.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()),
+                }
+            }
+            "--every" => every = next(&mut i, a)?.parse().map_err(|_| err("--every needs a positive integer"))?,
+            "--output" | "-o" => output = PathBuf::from(next(&mut i, a)?),
+            "--quiet" | "-q" => quiet = true,
+            "--verbose" | "-v" => verbose = true,
+            s if s.starts_with('-') => return Err(err(format!("unknown option {s} (try --help)"))),
+            s => {
+                if ssp_path.is_some() {
+                    return Err(err(format!("unexpected argument `{s}`")));
+                }
+                ssp_path = Some(PathBuf::from(s));
+            }
+        }
+        i += 1;
+    }
+    fmu_master::init_logging(verbose);
+
+    let (mut builder, ssd_start, ssd_stop) = match &ssp_path {
+        Some(p) => {
+            if !fmus.is_empty() {
+                return Err(err("give either an .ssp or --fmu/--connect, not both"));
+            }
+            let (ssd, b) = ssp::load(p)?;
+            let b = connections.iter().fold(b, |b, (f, t)| b.connect(f, t));
+            (b, ssd.start_time, ssd.stop_time)
+        }
+        None => {
+            if fmus.is_empty() {
+                return Err(err("nothing to simulate: give an .ssp or --fmu NAME=FILE (try --help)"));
+            }
+            let mut b = SystemBuilder::new();
+            for (n, p) in &fmus {
+                b = b.fmu(n, p)?;
+            }
+            let b = connections.iter().fold(b, |b, (f, t)| b.connect(f, t));
+            (b, None, None)
+        }
+    };
+    for (n, v) in &params {
+        builder = builder.param(n, v);
+    }
+    let de = builder.fmus().first().map(|(_, f)| f.md.default_experiment).unwrap_or_default();
+    let t0 = start.or(ssd_start).or(de.start_time).unwrap_or(0.0);
+    let t_end = stop.or(ssd_stop).or(de.stop_time).ok_or_else(|| err("no stop time: give --stop"))?;
+    let h = step.or(de.step_size).ok_or_else(|| err("no communication step: give --step"))?;
+    let mut system = builder.build(t0, Some(t_end))?;
+    if interpolation == Interpolation::Ramp && !quiet {
+        for l in system.zoh_only_links() {
+            eprintln!("fmu-master: {l}: zero-order hold (the FMUs provide no output derivative / cannot interpolate inputs)");
+        }
+    }
+    let opts = Options { t0, t_end, h, interpolation, record, every };
+    let traj = system.simulate(&opts)?;
+    traj.save_csv(&output)?;
+    if !quiet {
+        let sim = t_end - t0;
+        eprintln!(
+            "fmu-master: {} steps of {h} s ({:?}), {} components, {} connections: {:.3} s wall for {sim} s simulated = {:.4e} simulated s per wall s; {} rows -> {}",
+            traj.steps,
+            interpolation,
+            system.components.len(),
+            system.links.len(),
+            traj.wall,
+            sim / traj.wall,
+            traj.rows(),
+            output.display()
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match parse_args(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("fmu-master: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,99 @@
+//! Reading an SSP 1.0 archive (`.ssp`): `SystemStructure.ssd` with its components (FMUs inside
+//! the archive), component-to-component connections, inline parameter values
+//! (`ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet`, names `component.variable`)
+//! and `ssd:DefaultExperiment`. This is what `scripts/make_ssp.py` writes.
+
+use crate::system::SystemBuilder;
+use crate::{Error, err};
+use quick_xml::XmlVersion;
+use quick_xml::events::Event;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// What an SSD declares.
+#[derive(Clone, Debug, Default)]
+pub struct Ssd {
+    pub name: String,
+    /// `(component name, source inside the archive)`.
+    pub components: Vec<(String, String)>,
+    /// `(from "element.connector", to "element.connector")`.
+    pub connections: Vec<(String, String)>,
+    /// `("component.variable", value as text)`.
+    pub parameters: Vec<(String, String)>,
+    pub start_time: Option<f64>,
+    pub stop_time: Option<f64>,
+}
+
+impl Ssd {
+    pub fn parse(xml: &str) -> Result<Ssd, Error> {
+        let mut r = quick_xml::Reader::from_str(xml);
+        r.config_mut().trim_text(true);
+        let mut ssd = Ssd::default();
+        let mut param: Option<String> = None;
+        loop {
+            let ev = r.read_event().map_err(|e| err(format!("SystemStructure.ssd: {e}")))?;
+            let e = match &ev {
+                Event::Start(e) | Event::Empty(e) => e,
+                Event::End(e) => {
+                    if e.local_name().as_ref() == "Parameter" {
+                        param = None;
+                    }
+                    continue;
+                }
+                Event::Eof => break,
+                _ => continue,
+            };
+            let mut a = HashMap::new();
+            for at in e.attributes() {
+                let at = at.map_err(|x| err(format!("SystemStructure.ssd: {x}")))?;
+                let v = at.normalized_value(XmlVersion::Implicit1_0).map_err(|x| err(format!("SystemStructure.ssd: {x}")))?;
+                a.insert(at.key.local_name().as_ref().to_string(), v.into_owned());
+            }
+            let get = |k: &str| a.get(k).cloned().unwrap_or_default();
+            match e.local_name().as_ref() {
+                "System" if ssd.name.is_empty() => ssd.name = get("name"),
+                "Component" => ssd.components.push((get("name"), get("source"))),
+                "Connection" => {
+                    let (se, sc, ee, ec) = (get("startElement"), get("startConnector"), get("endElement"), get("endConnector"));
+                    if se.is_empty() || ee.is_empty() {
+                        return Err(err(format!("connection {se}.{sc} -> {ee}.{ec}: connections to the system's own connectors are not supported")));
+                    }
+                    ssd.connections.push((format!("{se}.{sc}"), format!("{ee}.{ec}")));
+                }
+                "Parameter" => param = Some(get("name")),
+                "Real" | "Integer" | "Boolean" => {
+                    if let (Some(p), Some(v)) = (&param, a.get("value")) {
+                        ssd.parameters.push((p.clone(), v.clone()));
+                    }
+                }
+                "DefaultExperiment" => {
+                    ssd.start_time = a.get("startTime").and_then(|v| v.parse().ok());
+                    ssd.stop_time = a.get("stopTime").and_then(|v| v.parse().ok());
+                }
+                _ => {}
+            }
+        }
+        Ok(ssd)
+    }
+}
+
+/// Extract `path`, read its SSD and return a builder with its FMUs, connections and
+/// parameters (the extraction lives as long as the system built from it).
+pub fn load(path: &Path) -> Result<(Ssd, SystemBuilder), Error> {
+    let dir = tempfile::Builder::new().prefix("fmu-master-ssp-").tempdir().map_err(|e| err(format!("cannot create a temporary directory: {e}")))?;
+    crate::fmu::unzip(path, dir.path())?;
+    let xml = std::fs::read_to_string(dir.path().join("SystemStructure.ssd")).map_err(|e| err(format!("{}: no SystemStructure.ssd: {e}", path.display())))?;
+    let ssd = Ssd::parse(&xml)?;
+    let mut b = SystemBuilder::new();
+    for (name, source) in &ssd.components {
+        let src = source.strip_prefix("./").unwrap_or(source);
+        b = b.fmu(name, dir.path().join(src))?;
+    }
+    for (from, to) in &ssd.connections {
+        b = b.connect(from, to);
+    }
+    for (name, value) in &ssd.parameters {
+        b = b.param(name, value);
+    }
+    Ok((ssd, b.keep_dir(dir)))
+}

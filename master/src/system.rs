@@ -1,0 +1,396 @@
+//! A fixed-step co-simulation master over any number of FMI 2.0 Co-Simulation FMUs.
+//!
+//! # Algorithm (Jacobi, documented in docs/performance.md)
+//!
+//! Communication points `t_n = t0 + n h`, `n = 0..N`, `N = round((t_end - t0)/h)` when that is
+//! an integer to 1e-9 (then every step is exactly `h`, so the FMUs' per-step-size caches always
+//! hit), else `ceil` with one shorter last step ending on `t_end`. At every `t_n`:
+//!
+//! 1. **values**: for every connection `A.y -> B.u`, in an order where an output with direct
+//!    feed-through (`<ModelStructure>` dependencies) is read only after the inputs it depends
+//!    on are set: `B.u := A.y(t_n)`;
+//! 2. **derivatives** (`Interpolation::Ramp` only): for every connection, in the same order,
+//!    `B.u' := A.y'(t_n)` (`fmi2GetRealOutputDerivatives` / `fmi2SetRealInputDerivatives`,
+//!    order 1), where `A` provides output derivatives and `B` can interpolate inputs; other
+//!    connections stay zero-order hold. The FMU then integrates `u(t_n) + u'(t_n)(t - t_n)`;
+//! 3. record the requested variables;
+//! 4. `fmi2DoStep(t_n, h_n)` for every FMU. All use inputs from `t_n` only (Jacobi), so their
+//!    order does not matter.
+//!
+//! With `Zoh` this is the scheme of `scripts/cosim.py` (`run_master`, `scheme='jacobi'`): first
+//! order in `h`. `Ramp` (first-order extrapolation of every coupling signal) makes the local
+//! coupling error `O(h^3)`, i.e. second order.
+//!
+//! An algebraic loop (a cycle of feed-through connections) is rejected.
+
+use crate::fmu::{Fmu, Slave};
+use crate::md::VarType;
+use crate::{Error, err};
+use std::io::Write;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// How coupling signals are held over a communication step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Zero-order hold: inputs constant over the step (no derivatives set).
+    Zoh,
+    /// First-order extrapolation: inputs `u(t_n) + u'(t_n) (t - t_n)` from the connected
+    /// outputs' exact derivatives.
+    Ramp,
+}
+
+impl std::str::FromStr for Interpolation {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "zoh" | "none" => Ok(Interpolation::Zoh),
+            "ramp" | "linear" | "extrapolate" => Ok(Interpolation::Ramp),
+            _ => Err(err(format!("unknown interpolation `{s}` (zoh or ramp)"))),
+        }
+    }
+}
+
+/// One FMU instance in the system.
+pub struct Component {
+    pub name: String,
+    pub slave: Slave,
+}
+
+/// A resolved connection `from.y -> to.u`, with value references.
+#[derive(Clone, Debug)]
+pub struct Link {
+    pub from: usize,
+    pub from_vr: u32,
+    pub to: usize,
+    pub to_vr: u32,
+    pub label: String,
+    /// `from` provides the output derivative and `to` can interpolate inputs.
+    pub ramp_capable: bool,
+}
+
+/// What to record.
+#[derive(Clone, Debug)]
+pub enum Record {
+    /// Nothing (pure stepping, for throughput measurements).
+    None,
+    /// Every Real output, then every Real input, of every component (as `scripts/cosim.py`).
+    All,
+    /// These `component.variable` names.
+    Vars(Vec<String>),
+}
+
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub t0: f64,
+    pub t_end: f64,
+    pub h: f64,
+    pub interpolation: Interpolation,
+    pub record: Record,
+    /// Record every `every`-th communication point (and always the last).
+    pub every: usize,
+}
+
+/// Recorded results: `columns[0] == "time"`, `data` row-major.
+#[derive(Clone, Debug, Default)]
+pub struct Trajectory {
+    pub columns: Vec<String>,
+    pub data: Vec<f64>,
+    pub steps: usize,
+    /// Wall time of the stepping loop (exchange, record, doStep) [s].
+    pub wall: f64,
+}
+
+impl Trajectory {
+    pub fn rows(&self) -> usize {
+        self.data.len() / self.columns.len().max(1)
+    }
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.columns.iter().position(|c| c == name)?;
+        let w = self.columns.len();
+        Some(self.data.chunks(w).map(|r| r[j]).collect())
+    }
+    /// Write as CSV (header line, then one line per row; shortest round-trip decimal).
+    pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        let mut w = std::io::BufWriter::new(out);
+        writeln!(w, "{}", self.columns.join(","))?;
+        for row in self.data.chunks(self.columns.len().max(1)) {
+            let mut first = true;
+            for x in row {
+                if !first {
+                    w.write_all(b",")?;
+                }
+                first = false;
+                write!(w, "{x:?}")?;
+            }
+            w.write_all(b"\n")?;
+        }
+        w.flush()
+    }
+    pub fn save_csv(&self, path: &Path) -> Result<(), Error> {
+        if path.as_os_str() == "-" {
+            return self.write_csv(&mut std::io::stdout().lock()).map_err(|e| err(format!("stdout: {e}")));
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| err(format!("cannot create {}: {e}", dir.display())))?;
+        }
+        let mut f = std::fs::File::create(path).map_err(|e| err(format!("cannot write {}: {e}", path.display())))?;
+        self.write_csv(&mut f).map_err(|e| err(format!("cannot write {}: {e}", path.display())))
+    }
+}
+
+/// The communication grid: number of steps and whether all steps are exactly `h`.
+pub fn grid(t0: f64, t_end: f64, h: f64) -> Result<(usize, bool), Error> {
+    if !(h.is_finite() && h > 0.0) {
+        return Err(err(format!("communication step must be finite and > 0, got {h}")));
+    }
+    if !(t_end > t0) {
+        return Err(err(format!("stop time {t_end} must be > start time {t0}")));
+    }
+    let ratio = (t_end - t0) / h;
+    let n = ratio.round();
+    if n >= 1.0 && (n - ratio).abs() <= 1e-9 * ratio.max(1.0) {
+        Ok((n as usize, true))
+    } else {
+        Ok((ratio.ceil() as usize, false))
+    }
+}
+
+/// Components and connections, before instantiation.
+#[derive(Default)]
+pub struct SystemBuilder {
+    fmus: Vec<(String, Arc<Fmu>)>,
+    connections: Vec<(String, String)>,
+    params: Vec<(String, String)>,
+    keep: Vec<tempfile::TempDir>,
+}
+
+fn split(name: &str) -> Result<(&str, &str), Error> {
+    name.split_once('.').ok_or_else(|| err(format!("`{name}` is not `component.variable`")))
+}
+
+impl SystemBuilder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Add an FMU instance called `name`.
+    pub fn fmu(mut self, name: &str, path: impl AsRef<Path>) -> Result<Self, Error> {
+        if self.fmus.iter().any(|(n, _)| n == name) {
+            return Err(err(format!("component `{name}` given twice")));
+        }
+        self.fmus.push((name.to_string(), Fmu::load(path)?));
+        Ok(self)
+    }
+    /// Connect output `from` (`component.variable`) to input `to`.
+    pub fn connect(mut self, from: &str, to: &str) -> Self {
+        self.connections.push((from.to_string(), to.to_string()));
+        self
+    }
+    /// Set `component.variable` to `value` before initialization (parameters, input starts).
+    pub fn param(mut self, name: &str, value: &str) -> Self {
+        self.params.push((name.to_string(), value.to_string()));
+        self
+    }
+    /// Keep a directory alive as long as the system (the extracted SSP).
+    pub fn keep_dir(mut self, d: tempfile::TempDir) -> Self {
+        self.keep.push(d);
+        self
+    }
+    pub fn fmus(&self) -> &[(String, Arc<Fmu>)] {
+        &self.fmus
+    }
+
+    /// Instantiate, set up the experiment `[t0, stop]`, apply the parameters, initialize.
+    pub fn build(self, t0: f64, stop: Option<f64>) -> Result<System, Error> {
+        let mut components = Vec::new();
+        for (name, fmu) in &self.fmus {
+            let slave = Slave::instantiate(fmu, name)?;
+            slave.setup_experiment(t0, stop)?;
+            components.push(Component { name: name.clone(), slave });
+        }
+        let find = |c: &str| components.iter().position(|x| x.name == c).ok_or_else(|| err(format!("no component `{c}`")));
+        for (name, value) in &self.params {
+            let (c, v) = split(name)?;
+            components[find(c)?].slave.set_by_name(v, value)?;
+        }
+        let mut links = Vec::new();
+        for (from, to) in &self.connections {
+            let (fc, fv) = split(from)?;
+            let (tc, tv) = split(to)?;
+            let (fi, ti) = (find(fc)?, find(tc)?);
+            let fvar = components[fi].slave.md().variable(fv).map_err(|e| err(format!("{from}: {e}")))?.clone();
+            let tvar = components[ti].slave.md().variable(tv).map_err(|e| err(format!("{to}: {e}")))?.clone();
+            if fvar.var_type != VarType::Real || tvar.var_type != VarType::Real {
+                return Err(err(format!("{from} -> {to}: only Real connections are supported")));
+            }
+            if fvar.causality != "output" {
+                return Err(err(format!("{from} is not an output (causality {})", fvar.causality)));
+            }
+            if tvar.causality != "input" {
+                return Err(err(format!("{to} is not an input (causality {})", tvar.causality)));
+            }
+            let ramp_capable = components[fi].slave.md().max_output_derivative_order >= 1 && components[ti].slave.md().can_interpolate_inputs;
+            links.push(Link { from: fi, from_vr: fvar.value_reference, to: ti, to_vr: tvar.value_reference, label: format!("{from} -> {to}"), ramp_capable });
+        }
+        let links = order_links(&components, &self.connections, links)?;
+        for c in &components {
+            c.slave.enter_initialization_mode()?;
+            c.slave.exit_initialization_mode()?;
+        }
+        Ok(System { components, links, _keep: self.keep })
+    }
+}
+
+/// Order the links so that a feed-through output is read after the inputs it depends on are
+/// set (Kahn's algorithm on "link a sets an input that link b's output depends on").
+fn order_links(components: &[Component], names: &[(String, String)], links: Vec<Link>) -> Result<Vec<Link>, Error> {
+    let n = links.len();
+    let mut indeg = vec![0usize; n];
+    let mut succ = vec![Vec::new(); n];
+    for a in 0..n {
+        for b in 0..n {
+            if links[b].from != links[a].to {
+                continue;
+            }
+            let md = components[links[b].from].slave.md();
+            let out = split(&names[b].0).map(|x| x.1).unwrap_or_default();
+            let inp = split(&names[a].1).map(|x| x.1).unwrap_or_default();
+            if md.feeds_through(out, inp) {
+                succ[a].push(b);
+                indeg[b] += 1;
+            }
+        }
+    }
+    let mut ready: Vec<usize> = (0..n).filter(|&i| indeg[i] == 0).rev().collect();
+    let mut order = Vec::with_capacity(n);
+    while let Some(i) = ready.pop() {
+        order.push(i);
+        for &j in succ[i].iter().rev() {
+            indeg[j] -= 1;
+            if indeg[j] == 0 {
+                ready.push(j);
+            }
+        }
+    }
+    if order.len() < n {
+        let cyc: Vec<_> = (0..n).filter(|i| !order.contains(i)).map(|i| links[i].label.clone()).collect();
+        return Err(err(format!("algebraic loop (direct feed-through cycle) through: {}", cyc.join(", "))));
+    }
+    let mut links: Vec<Option<Link>> = links.into_iter().map(Some).collect();
+    Ok(order.into_iter().map(|i| links[i].take().expect("each once")).collect())
+}
+
+/// Instantiated, initialized components and their ordered connections.
+pub struct System {
+    pub components: Vec<Component>,
+    pub links: Vec<Link>,
+    _keep: Vec<tempfile::TempDir>,
+}
+
+struct RecordGroup {
+    comp: usize,
+    vrs: Vec<u32>,
+    cols: Vec<usize>,
+    buf: Vec<f64>,
+}
+
+impl System {
+    fn record_groups(&self, record: &Record) -> Result<(Vec<String>, Vec<RecordGroup>), Error> {
+        let mut columns = vec!["time".to_string()];
+        let mut groups: Vec<RecordGroup> = Vec::new();
+        let mut add = |columns: &mut Vec<String>, comp: usize, vr: u32, label: String| {
+            columns.push(label);
+            let col = columns.len() - 1;
+            match groups.iter_mut().find(|g| g.comp == comp) {
+                Some(g) => {
+                    g.vrs.push(vr);
+                    g.cols.push(col);
+                }
+                None => groups.push(RecordGroup { comp, vrs: vec![vr], cols: vec![col], buf: Vec::new() }),
+            }
+        };
+        match record {
+            Record::None => {}
+            Record::All => {
+                for (i, c) in self.components.iter().enumerate() {
+                    let md = c.slave.md();
+                    for v in md.reals("output").chain(md.reals("input")) {
+                        add(&mut columns, i, v.value_reference, format!("{}.{}", c.name, v.name));
+                    }
+                }
+            }
+            Record::Vars(names) => {
+                for name in names {
+                    let (cn, vn) = split(name)?;
+                    let i = self.components.iter().position(|c| c.name == cn).ok_or_else(|| err(format!("record {name}: no component `{cn}`")))?;
+                    let v = self.components[i].slave.md().variable(vn)?;
+                    if v.var_type != VarType::Real {
+                        return Err(err(format!("record {name}: only Real variables can be recorded")));
+                    }
+                    add(&mut columns, i, v.value_reference, name.clone());
+                }
+            }
+        }
+        for g in &mut groups {
+            g.buf = vec![0.0; g.vrs.len()];
+        }
+        Ok((columns, groups))
+    }
+
+    /// Links that will not be interpolated in `Ramp` mode (the FMUs cannot), for a warning.
+    pub fn zoh_only_links(&self) -> Vec<&str> {
+        self.links.iter().filter(|l| !l.ramp_capable).map(|l| l.label.as_str()).collect()
+    }
+
+    /// Run the master (see the module documentation) and return what was recorded.
+    pub fn simulate(&mut self, o: &Options) -> Result<Trajectory, Error> {
+        let (n_steps, exact) = grid(o.t0, o.t_end, o.h)?;
+        let (columns, mut groups) = self.record_groups(&o.record)?;
+        let every = o.every.max(1);
+        let width = columns.len();
+        let recording = width > 1;
+        let mut data = Vec::with_capacity(if recording { (n_steps / every + 2) * width } else { 0 });
+        let ramp = o.interpolation == Interpolation::Ramp;
+        let mut value = [0.0f64];
+        let order = [1i32];
+        let wall = Instant::now();
+        for n in 0..=n_steps {
+            let t = if n == n_steps { o.t_end } else { o.t0 + n as f64 * o.h };
+            for l in &self.links {
+                self.components[l.from].slave.get_real(&[l.from_vr], &mut value).map_err(|e| at(e, t))?;
+                self.components[l.to].slave.set_real(&[l.to_vr], &value).map_err(|e| at(e, t))?;
+            }
+            if ramp {
+                for l in self.links.iter().filter(|l| l.ramp_capable) {
+                    self.components[l.from].slave.get_real_output_derivatives(&[l.from_vr], &order, &mut value).map_err(|e| at(e, t))?;
+                    self.components[l.to].slave.set_real_input_derivatives(&[l.to_vr], &order, &value).map_err(|e| at(e, t))?;
+                }
+            }
+            if recording && (n % every == 0 || n == n_steps) {
+                let start = data.len();
+                data.resize(start + width, 0.0);
+                data[start] = t;
+                for g in &mut groups {
+                    self.components[g.comp].slave.get_real(&g.vrs, &mut g.buf).map_err(|e| at(e, t))?;
+                    for (&c, &x) in g.cols.iter().zip(&g.buf) {
+                        data[start + c] = x;
+                    }
+                }
+            }
+            if n == n_steps {
+                break;
+            }
+            let h = if exact || n + 1 < n_steps { o.h } else { o.t_end - t };
+            for c in &self.components {
+                c.slave.do_step(t, h).map_err(|e| at(e, t))?;
+            }
+        }
+        let wall = wall.elapsed().as_secs_f64();
+        Ok(Trajectory { columns, data, steps: n_steps, wall })
+    }
+}
+
+fn at(e: Error, t: f64) -> Error {
+    err(format!("at t = {t}: {e}"))
+}

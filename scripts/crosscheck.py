@@ -1,0 +1,255 @@
+"""FMI cross-check files of the exported FMUs, following the FMI Cross-Check rules (4.1):
+
+    <out>/fmus/2.0/cs/linux64/<Tool_ID>/<Tool_Version>/<Model>/
+        <Model>.fmu        copy of dist/<Model>.fmu (byte-identical)
+        <Model>_in.csv     input signals (every input of the FMU; linear interpolation,
+                           a repeated time row is a discontinuity)
+        <Model>_ref.csv    reference result computed with fmpy from the FMU
+        <Model>_ref.opt    StartTime, StopTime, StepSize, RelTol
+        README.md          what the FMU is and what the signals are
+
+``Tool_ID`` is ``mr-damper-fmu`` (the first word of the FMUs' ``generationTool``),
+``Tool_Version`` the generator's version (its last word). CSV rules: comma separated,
+``"time"`` first, quoted names exactly as in ``modelDescription.xml``, unquoted numbers
+(shortest round-trip repr), at most 1 MB per CSV, at most 10 variables in ``_ref.csv``.
+
+The reference is ``fmpy.simulate_fmu`` with the ``_ref.opt`` settings and the ``_in.csv``
+inputs: communication step ``StepSize`` (fmpy's ``output_interval``), ``RelTol`` passed to
+``fmi2SetupExperiment``, parameters at their start values (the cross-check has no parameter
+file). ``tests/python/test_crosscheck.py`` reruns each FMU from these files the same way
+and compares.
+
+Usage (run by ``scripts/build`` after the final packaging)::
+
+    python scripts/crosscheck.py [--dist dist] [--out dist/cross-check]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shutil
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import fmpy
+from fmpy import read_model_description, simulate_fmu
+from fmpy.util import read_csv, read_ref_opt_file, write_csv
+
+ROOT = Path(__file__).resolve().parents[1]
+FMI_VERSION, FMI_TYPE, PLATFORM = "2.0", "cs", "linux64"
+#: the FMI cross-check limit for every CSV file [bytes]
+MAX_CSV_BYTES = 1_000_000
+#: at most this many variables in _ref.csv (recommendation of the rules)
+MAX_REF_VARIABLES = 10
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What one FMU's cross-check runs."""
+    model: str
+    start: float
+    stop: float
+    step: float
+    rel_tol: float
+    #: structured array: "time" then every input of the FMU
+    inputs: Callable[[], np.ndarray]
+    #: the variables of _ref.csv
+    outputs: tuple[str, ...]
+    #: README.md text (Markdown), below the generated header
+    readme: str
+
+
+def _structured(columns: dict[str, np.ndarray]) -> np.ndarray:
+    names = list(columns)
+    n = len(columns[names[0]])
+    out = np.empty(n, dtype=[(name, np.float64) for name in names])
+    for name in names:
+        out[name] = columns[name]
+    return out
+
+
+def damper_inputs() -> np.ndarray:
+    """The paper's bench stroke 5 cm sin(2 pi t) as piston velocity on a 1 ms grid, and the
+    coil voltage stepping 0 -> 1 -> 2 V at t = 1 s and 2 s (repeated time rows)."""
+    t = np.round(np.arange(0, 3001) * 1e-3, 12)
+    v = 0.05 * 2 * math.pi * np.cos(2 * math.pi * t)
+    u = np.where(t < 1.0, 0.0, np.where(t < 2.0, 1.0, 2.0))
+    # a discontinuity is a repeated time row: the value before, then the value after
+    rows_t, rows_v, rows_u = [], [], []
+    for ti, vi, ui in zip(t, v, u):
+        if ti in (1.0, 2.0):
+            rows_t.append(ti)
+            rows_v.append(vi)
+            rows_u.append(ui - 1.0)
+        rows_t.append(ti)
+        rows_v.append(vi)
+        rows_u.append(ui)
+    return _structured({"time": np.array(rows_t), "v_rel": np.array(rows_v),
+                        "u": np.array(rows_u)})
+
+
+def car_inputs() -> np.ndarray:
+    """Damper force test signal: 0, a 300 N pulse on [5, 5.5) s, a 200 N triangle on
+    [7, 9] s; road input z_r = 0 (unused: the default road is the built-in square bump)."""
+    table = [
+        (0.0, 0.0), (5.0, 0.0), (5.0, 300.0), (5.5, 300.0), (5.5, 0.0),
+        (7.0, 0.0), (8.0, 200.0), (9.0, 0.0), (10.0, 0.0),
+    ]
+    t = np.array([r[0] for r in table])
+    return _structured({"time": t, "F_d": np.array([r[1] for r in table]),
+                        "z_r": np.zeros_like(t)})
+
+
+SCENARIOS = {
+    "mr_damper": Scenario(
+        model="mr_damper", start=0.0, stop=3.0, step=1e-3, rel_tol=1e-6,
+        inputs=damper_inputs, outputs=("F", "w", "P_coil", "E_dissipated"),
+        readme="""\
+The MR damper (viscous Dahl model, `F = k_d*v_rel + (k_wa + k_wb*u)*w`,
+`dw/dt = rho*(v_rel - |v_rel|*w)`) on the paper's bench: the stroke is 5 cm sin(2 pi t),
+given as the piston velocity `v_rel = 0.05*2*pi*cos(2*pi*t)` m/s on a 1 ms grid; the coil
+voltage `u` steps 0 -> 1 -> 2 V at t = 1 s and t = 2 s (repeated time rows mark the steps).
+Parameters at their start values. The FMU integrates eq. (2) exactly for inputs held over a
+communication step, so `_ref.csv` depends only on the step size and on how the inputs are
+sampled (at the start of each step).
+""",
+    ),
+    "quarter_car": Scenario(
+        model="quarter_car", start=0.0, stop=10.0, step=1e-2, rel_tol=1e-6,
+        inputs=car_inputs,
+        outputs=("z_b", "z_w", "v_b", "v_w", "x_rel", "v_rel", "a_b", "z_r_used", "F_tyre"),
+        readme="""\
+The quarter car (body, wheel, spring, tyre) over its default road, the built-in 5 cm square
+bump from 0.5 s to 2.5 s (`road = 1`, so the input `z_r` is unused and given as 0). The damper
+force input `F_d` is a test signal: 0, a 300 N pulse on [5, 5.5) s, and a 200 N triangle on
+[7, 9] s (linear interpolation; repeated time rows mark the pulse edges). No damper is
+connected and `c_s = 0`, so the car is undamped. The FMU integrates exactly (matrix
+exponential) for inputs held over a communication step and ends internal steps on the road
+edges.
+""",
+    ),
+}
+
+
+def tool_id_and_version(md) -> tuple[str, str]:
+    words = (md.generationTool or "").split()
+    if len(words) < 2:
+        raise ValueError(f"generationTool {md.generationTool!r}: expected '<tool> ... <version>'")
+    return words[0], words[-1]
+
+
+def write_input_csv(path: Path, signals: np.ndarray) -> None:
+    names = signals.dtype.names
+    with open(path, "w", newline="\n") as f:
+        f.write(",".join(f'"{n}"' for n in names) + "\n")
+        for row in signals:
+            f.write(",".join(repr(float(row[n])) for n in names) + "\n")
+
+
+def write_ref_opt(path: Path, sc: Scenario) -> None:
+    path.write_text(
+        f"StartTime, {sc.start!r}\nStopTime, {sc.stop!r}\nStepSize, {sc.step!r}\n"
+        f"RelTol, {sc.rel_tol!r}\n",
+        newline="\n",
+    )
+
+
+def run(fmu: Path, opt_file: Path, in_file: Path | None, outputs) -> np.ndarray:
+    """One run of ``fmu`` as the cross-check prescribes: settings from ``_ref.opt``, inputs
+    from ``_in.csv``. The same function is what the test reruns."""
+    opts = read_ref_opt_file(str(opt_file))
+    signals = read_csv(str(in_file)) if in_file is not None and in_file.is_file() else None
+    return simulate_fmu(
+        str(fmu), start_time=opts["StartTime"], stop_time=opts["StopTime"],
+        output_interval=opts["StepSize"], relative_tolerance=opts["RelTol"],
+        input=signals, output=list(outputs), fmi_type="CoSimulation",
+    )
+
+
+def generate(fmu_src: Path, out_root: Path) -> Path:
+    md = read_model_description(str(fmu_src))
+    model = md.coSimulation.modelIdentifier
+    if model != fmu_src.stem:
+        raise ValueError(f"{fmu_src}: model identifier {model!r} differs from the file name")
+    sc = SCENARIOS[model]
+    tool, version = tool_id_and_version(md)
+    model_dir = out_root / "fmus" / FMI_VERSION / FMI_TYPE / PLATFORM / tool / version / model
+    if model_dir.exists():
+        shutil.rmtree(model_dir)
+    model_dir.mkdir(parents=True)
+
+    fmu = model_dir / f"{model}.fmu"
+    shutil.copyfile(fmu_src, fmu)
+
+    inputs = sorted(v.name for v in md.modelVariables if v.causality == "input")
+    signals = sc.inputs()
+    if sorted(signals.dtype.names[1:]) != inputs:
+        raise ValueError(f"{model}: _in.csv columns {signals.dtype.names[1:]} are not the "
+                         f"FMU's inputs {inputs}")
+    in_file = model_dir / f"{model}_in.csv"
+    if inputs:
+        write_input_csv(in_file, signals)
+    opt_file = model_dir / f"{model}_ref.opt"
+    write_ref_opt(opt_file, sc)
+
+    if len(sc.outputs) > MAX_REF_VARIABLES:
+        raise ValueError(f"{model}: more than {MAX_REF_VARIABLES} reference variables")
+    result = run(fmu, opt_file, in_file if inputs else None, sc.outputs)
+    write_csv(str(model_dir / f"{model}_ref.csv"), result, columns=list(sc.outputs))
+
+    header = (
+        f"# {md.modelName} (`{model}.fmu`)\n\n"
+        f"FMI {FMI_VERSION} Co-Simulation FMU for `{PLATFORM}` exported by {tool} {version} "
+        f"(FMU version {md.version}, GUID `{md.guid}`).\n\n"
+    )
+    footer = (
+        f"\n`{model}_ref.csv` was computed from this FMU with FMPy {fmpy.__version__} "
+        f"(`simulate_fmu`, communication step = StepSize of `{model}_ref.opt`, "
+        f"RelTol passed to `fmi2SetupExperiment`, inputs from "
+        f"`{model}_in.csv` applied at the start of each step) by `scripts/crosscheck.py`.\n"
+    )
+    (model_dir / "README.md").write_text(header + sc.readme + footer, newline="\n")
+
+    for csv in model_dir.glob("*.csv"):
+        if csv.stat().st_size > MAX_CSV_BYTES:
+            raise ValueError(f"{csv} is larger than 1 MB ({csv.stat().st_size} bytes)")
+    return model_dir
+
+
+def validate(model_dir: Path) -> list[str]:
+    """fmpy's own check of an exported cross-check FMU directory."""
+    from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
+    return list(validate_test_fmu(str(model_dir)))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Write the FMI cross-check files of the FMUs.")
+    ap.add_argument("--dist", type=Path, default=ROOT / "dist", help="where the .fmu files are")
+    ap.add_argument("--out", type=Path, default=None, help="default: DIST/cross-check")
+    args = ap.parse_args(argv)
+    out = args.out or args.dist / "cross-check"
+    if out.exists():
+        shutil.rmtree(out)
+    problems = []
+    for model in SCENARIOS:
+        fmu = args.dist / f"{model}.fmu"
+        if not fmu.is_file():
+            print(f"error: {fmu} not found (run ./scripts/build)", file=sys.stderr)
+            return 1
+        model_dir = generate(fmu, out)
+        found = validate(model_dir)
+        problems += [f"{model_dir}: {p}" for p in found]
+        files = ", ".join(f"{p.name} ({p.stat().st_size} B)" for p in sorted(model_dir.iterdir()))
+        print(f"wrote {model_dir.relative_to(out.parent) if out.parent in model_dir.parents else model_dir}: {files}")
+    if problems:
+        print("error: fmpy cross-check validation:\n  " + "\n  ".join(problems), file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,282 @@
+"""Images packaged into the FMUs: the icon ``model.png`` and ``documentation/plot.png``.
+
+Run by ``scripts/build`` between the two packaging passes: the plots are simulated with the
+FMUs of the first pass (same shared libraries and model descriptions as the shipped ones),
+then the FMUs are packaged again with the images as ``--extra`` entries::
+
+    python scripts/fmu_assets.py --damper STAGE/mr_damper.fmu --car STAGE/quarter_car.fmu --out DIR
+
+writes ``DIR/mr_damper/{model.png,plot.png}`` and ``DIR/quarter_car/{model.png,plot.png}``.
+
+* ``mr_damper/plot.png``: the damper alone on the paper's bench (stroke 5 cm sin(2 pi t),
+  constant 0, 1 and 2 V), F-v and F-x loops of the third cycle.
+* ``quarter_car/plot.png``: the car over its default road (the 5 cm square bump) coupled with
+  the damper at 0, 1 and 2 V, fixed-step master with a 1 ms communication step.
+* ``model.png``: a schematic icon drawn with matplotlib patches (256 x 256 px).
+
+Reproducible: the same FMUs give byte-identical PNGs (Agg backend, matplotlib's default
+style and bundled DejaVu font, no ``Software``/date metadata). Only fmpy's public API is used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+os.environ["MPLBACKEND"] = "Agg"
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import patches  # noqa: E402
+from fmpy import extract, read_model_description  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+
+VOLTAGES = (0.0, 1.0, 2.0)
+COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c")
+#: PNG metadata: none (matplotlib would write its version as "Software")
+METADATA = {"Software": None}
+#: communication step of the plot simulations [s]
+H = 1e-3
+
+
+class Slave:
+    """An FMU2Slave addressed by variable name, instantiated and initialised."""
+
+    def __init__(self, fmu: Path, name: str, tmp: Path, integers: dict | None = None):
+        md = read_model_description(str(fmu))
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.unzipped = extract(str(fmu), unzipdir=str(tmp / name))
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self.unzipped,
+                             modelIdentifier=md.coSimulation.modelIdentifier,
+                             instanceName=name)
+        self.fmu.instantiate()
+        for key, value in (integers or {}).items():
+            self.fmu.setInteger([self.vr[key]], [int(value)])
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def set(self, **values: float) -> None:
+        self.fmu.setReal([self.vr[k] for k in values], list(values.values()))
+
+    def get(self, *names: str) -> list[float]:
+        return self.fmu.getReal([self.vr[n] for n in names])
+
+    def step(self, t: float, h: float) -> None:
+        self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def damper_bench(damper_fmu: Path, tmp: Path, u: float, cycles: int = 3):
+    """The paper's bench: stroke x = 5 cm sin(2 pi t), held per step; returns x, v, F of the
+    last cycle."""
+    amplitude, f = 0.05, 1.0
+    n = int(round(cycles / f / H))
+    d = Slave(damper_fmu, f"damper_bench_{u:g}", tmp)
+    x, v, force = [], [], []
+    try:
+        for i in range(n + 1):
+            t = i * H
+            vel = amplitude * 2 * math.pi * f * math.cos(2 * math.pi * f * t)
+            d.set(v_rel=vel, u=u)
+            (F,) = d.get("F")
+            x.append(amplitude * math.sin(2 * math.pi * f * t))
+            v.append(vel)
+            force.append(F)
+            if i < n:
+                d.step(t, H)
+    finally:
+        d.close()
+    last = slice(n - int(round(1 / f / H)), n + 1)
+    return np.array(x)[last], np.array(v)[last], np.array(force)[last]
+
+
+def coupled_bump(car_fmu: Path, damper_fmu: Path, tmp: Path, u: float):
+    """The car over its default road coupled with the damper at constant ``u`` (the README's
+    fixed-step master: v_rel -> damper, F -> car, then both doStep). Returns t, z_b, z_r, F."""
+    car_md = read_model_description(str(car_fmu))
+    t_end = float(car_md.defaultExperiment.stopTime)
+    n = int(round(t_end / H))
+    car = Slave(car_fmu, f"car_{u:g}", tmp)
+    damper = Slave(damper_fmu, f"damper_{u:g}", tmp)
+    out = np.empty((n + 1, 4))
+    try:
+        for i in range(n + 1):
+            t = i * H
+            (v_rel,) = car.get("v_rel")
+            damper.set(v_rel=v_rel, u=u)
+            (F,) = damper.get("F")
+            car.set(F_d=F)
+            z_b, z_r = car.get("z_b", "z_r_used")
+            out[i] = (t, z_b, z_r, F)
+            if i < n:
+                damper.step(t, H)
+                car.step(t, H)
+    finally:
+        car.close()
+        damper.close()
+    return out.T
+
+
+def plot_damper(damper_fmu: Path, path: Path, tmp: Path) -> None:
+    fig, (ax_v, ax_x) = plt.subplots(1, 2, figsize=(9.0, 3.8), layout="constrained")
+    for u, color in zip(VOLTAGES, COLORS):
+        x, v, F = damper_bench(damper_fmu, tmp, u)
+        ax_v.plot(v, F, color=color, label=f"u = {u:g} V")
+        ax_x.plot(100 * x, F, color=color, label=f"u = {u:g} V")
+    ax_v.set_xlabel("piston velocity v_rel [m/s]")
+    ax_x.set_xlabel("stroke x [cm]")
+    for ax in (ax_v, ax_x):
+        ax.set_ylabel("damper force F [N]")
+        ax.grid(True, alpha=0.3)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.axvline(0, color="k", lw=0.5)
+    ax_v.legend(loc="upper left")
+    fig.suptitle("mr_damper: bench, 5 cm at 1 Hz, third cycle")
+    fig.savefig(path, dpi=100, metadata=METADATA)
+    plt.close(fig)
+
+
+def plot_car(car_fmu: Path, damper_fmu: Path, path: Path, tmp: Path) -> None:
+    fig, (ax_z, ax_f) = plt.subplots(2, 1, figsize=(9.0, 5.6), sharex=True,
+                                     layout="constrained")
+    road_drawn = False
+    for u, color in zip(VOLTAGES, COLORS):
+        t, z_b, z_r, F = coupled_bump(car_fmu, damper_fmu, tmp, u)
+        if not road_drawn:
+            ax_z.plot(t, 100 * z_r, color="0.5", ls="--", label="road z_r_used")
+            road_drawn = True
+        ax_z.plot(t, 100 * z_b, color=color, label=f"z_b, u = {u:g} V")
+        ax_f.plot(t, F, color=color, label=f"u = {u:g} V")
+    ax_z.set_ylabel("displacement [cm]")
+    ax_f.set_ylabel("damper force F_d [N]")
+    ax_f.set_xlabel("time [s]")
+    for ax in (ax_z, ax_f):
+        ax.grid(True, alpha=0.3)
+    ax_z.legend(loc="upper right", fontsize="small")
+    fig.suptitle("quarter_car + mr_damper: 5 cm square bump, constant coil voltage")
+    fig.savefig(path, dpi=100, metadata=METADATA)
+    plt.close(fig)
+
+
+def _icon_axes():
+    fig = plt.figure(figsize=(2.56, 2.56), dpi=100)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(0, 100)
+    ax.set_ylim(0, 100)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    fig.patch.set_facecolor("white")
+    return fig, ax
+
+
+def _spring(ax, x, y0, y1, width=8, turns=5, **kw):
+    ys = np.linspace(y0, y1, 2 * turns + 3)
+    xs = np.full_like(ys, x)
+    xs[1:-1:2] = x - width / 2
+    xs[2:-1:2] = x + width / 2
+    xs[1], xs[-2] = x, x
+    ax.plot(xs, ys, **kw)
+
+
+def _damper_symbol(ax, x, y0, y1, width=12, lw=2.0, coil=True):
+    """A damper between heights y0 (bottom) and y1 (top) centred at x."""
+    h = y1 - y0
+    cyl_top = y0 + 0.62 * h
+    ax.plot([x, x], [y0, y0 + 0.08 * h], color="k", lw=lw)
+    ax.add_patch(patches.Rectangle((x - width / 2, y0 + 0.08 * h), width, cyl_top - y0 - 0.08 * h,
+                                   facecolor="#d9d9d9", edgecolor="k", lw=lw))
+    piston_y = y0 + 0.45 * h
+    ax.plot([x - width / 2 + 1, x + width / 2 - 1], [piston_y, piston_y], color="k", lw=lw + 1)
+    ax.plot([x, x], [piston_y, y1], color="k", lw=lw)
+    if coil:
+        for side in (-1, 1):
+            ax.add_patch(patches.Rectangle((x + side * width / 2 - (1.8 if side > 0 else 0.2),
+                                            y0 + 0.18 * h), 2.0, 0.2 * h,
+                                           facecolor="#c0392b", edgecolor="none"))
+
+
+def icon_damper(path: Path) -> None:
+    fig, ax = _icon_axes()
+    ax.add_patch(patches.Circle((50, 90), 5, facecolor="white", edgecolor="k", lw=3))
+    ax.add_patch(patches.Circle((50, 10), 5, facecolor="white", edgecolor="k", lw=3))
+    ax.add_patch(patches.FancyBboxPatch((32, 18), 36, 46, boxstyle="round,pad=1",
+                                        facecolor="#d0d4da", edgecolor="k", lw=3))
+    ax.plot([50, 50], [85, 56], color="k", lw=5)  # piston rod, into the cylinder
+    ax.plot([35, 65], [56, 56], color="k", lw=6)
+    for y in (26, 34, 42):
+        ax.add_patch(patches.Rectangle((30.5, y - 2.5), 5, 5, facecolor="#c0392b",
+                                       edgecolor="none"))
+        ax.add_patch(patches.Rectangle((64.5, y - 2.5), 5, 5, facecolor="#c0392b",
+                                       edgecolor="none"))
+    ax.plot([50, 50], [15, 18], color="k", lw=5)
+    ax.text(50, 36, "MR", ha="center", va="center", fontsize=22, fontweight="bold",
+            color="#1a1a1a")
+    fig.savefig(path, dpi=100, metadata=METADATA)
+    plt.close(fig)
+
+
+def icon_car(path: Path) -> None:
+    fig, ax = _icon_axes()
+    # ground with the bump
+    ax.plot([4, 40, 40, 64, 64, 96], [6, 6, 13, 13, 6, 6], color="k", lw=2.5)
+    # body mass
+    ax.add_patch(patches.Rectangle((22, 70), 56, 22, facecolor="#4a78b5", edgecolor="k", lw=2.5))
+    ax.text(50, 81, "m_b", ha="center", va="center", fontsize=15, color="white")
+    # wheel mass
+    ax.add_patch(patches.Rectangle((32, 30), 36, 16, facecolor="#555555", edgecolor="k", lw=2.5))
+    ax.text(50, 38, "m_w", ha="center", va="center", fontsize=13, color="white")
+    # suspension spring and MR damper
+    _spring(ax, 37, 46, 70, width=9, turns=4, color="k", lw=2)
+    _damper_symbol(ax, 63, 46, 70, width=11, lw=2)
+    # tyre spring
+    _spring(ax, 50, 13, 30, width=8, turns=3, color="k", lw=2)
+    fig.savefig(path, dpi=100, metadata=METADATA)
+    plt.close(fig)
+
+
+def make_assets(damper_fmu: Path, car_fmu: Path, out: Path) -> list[Path]:
+    plt.rcdefaults()
+    written = []
+    with tempfile.TemporaryDirectory(prefix="fmu-assets-") as tmp_dir:
+        tmp = Path(tmp_dir)
+        (out / "mr_damper").mkdir(parents=True, exist_ok=True)
+        (out / "quarter_car").mkdir(parents=True, exist_ok=True)
+        icon_damper(out / "mr_damper" / "model.png")
+        plot_damper(damper_fmu, out / "mr_damper" / "plot.png", tmp)
+        icon_car(out / "quarter_car" / "model.png")
+        plot_car(car_fmu, damper_fmu, out / "quarter_car" / "plot.png", tmp)
+        written = [out / m / f for m in ("mr_damper", "quarter_car") for f in ("model.png", "plot.png")]
+    return written
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--damper", type=Path, required=True, help="mr_damper.fmu to simulate")
+    ap.add_argument("--car", type=Path, required=True, help="quarter_car.fmu to simulate")
+    ap.add_argument("--out", type=Path, required=True, help="output directory")
+    args = ap.parse_args(argv)
+    for fmu in (args.damper, args.car):
+        if not fmu.is_file():
+            print(f"error: {fmu} not found", file=sys.stderr)
+            return 1
+    if args.out.exists():
+        shutil.rmtree(args.out)
+    for path in make_assets(args.damper, args.car, args.out):
+        print(f"wrote {path} ({path.stat().st_size} bytes)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

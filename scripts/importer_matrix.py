@@ -1,0 +1,212 @@
+#!/usr/bin/env python3
+"""Render the importer matrix from the rows the importer tests wrote to ``out/importers/``.
+
+The tests in ``tests/python/importers`` write one JSON file per check (tool, check, status,
+version, measured deviation, tolerance, findings); the session-finish hook of their conftest
+calls :func:`render`, which writes
+
+* ``out/importers/matrix.md`` (always),
+* the table between ``<!-- importers:begin -->`` / ``<!-- importers:end -->`` in README.md and
+  between ``<!-- matrix:begin -->`` / ``<!-- matrix:end -->`` in docs/importers.md -- only
+  when every expected check reported in that session (``is_complete``), so a partial run never
+  replaces the table with a partial one.
+
+Nothing in the table is typed by hand: run ``./scripts/test`` (or
+``.venv/bin/python -m pytest tests/python/importers``) to regenerate it;
+``python scripts/importer_matrix.py`` re-renders from the rows already in ``out/importers``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT_DIR = ROOT / "out" / "importers"
+README = ROOT / "README.md"
+DOC = ROOT / "docs" / "importers.md"
+MARKERS = {README: ("<!-- importers:begin -->", "<!-- importers:end -->"),
+           DOC: ("<!-- matrix:begin -->", "<!-- matrix:end -->")}
+
+TOOL_ORDER = ["fmpy", "fmu-manipulation-toolbox", "ecos", "libcosim", "fmi-sim"]
+TOOL_NAMES = {
+    "fmpy": "fmpy",
+    "fmu-manipulation-toolbox": "fmu-manipulation-toolbox",
+    "ecos": "ecos (ecospy)",
+    "libcosim": "libcosim (libcosimpy)",
+    "fmi-sim": "fmi-sim (rust-fmi, `fmi` crate)",
+}
+SYMBOL = {"pass": "✓", "fail": "✗", "xfail": "✗ (known, xfail)", "skip": "–"}
+
+
+def _expected() -> set[tuple[str, str]]:
+    sys.path.insert(0, str(ROOT / "tests" / "python" / "importers"))
+    try:
+        from importer_common import EXPECTED_CHECKS
+    finally:
+        sys.path.pop(0)
+    return set(EXPECTED_CHECKS)
+
+
+def load_rows(out_dir: Path = OUT_DIR, since: float | None = None) -> list[dict]:
+    rows = []
+    for p in sorted(Path(out_dir).glob("*.json")):
+        try:
+            r = json.loads(p.read_text())
+        except (OSError, ValueError):
+            continue
+        if "tool" not in r or "check" not in r:
+            continue
+        if since is not None and r.get("written", 0) < since - 1:
+            continue
+        rows.append(r)
+    return rows
+
+
+def is_complete(rows: list[dict]) -> bool:
+    have = {(r["tool"], r["check"]) for r in rows}
+    return _expected() <= have
+
+
+def _dev(x) -> str:
+    if x is None:
+        return ""
+    if x == "inf" or (isinstance(x, float) and not math.isfinite(x)):
+        return "inf"
+    x = float(x)
+    if x == 0.0:
+        return "0"
+    return f"{x:.0e}"
+
+
+def _cell(r: dict) -> str:
+    label = r["check"]
+    for prefix in ("single ", "coupled "):
+        if label.startswith(prefix):
+            label = label[len(prefix):]
+    return f"{label} {SYMBOL.get(r['status'], r['status'])}"
+
+
+def summary_table(rows: list[dict]) -> str:
+    by_tool: dict[str, list[dict]] = {}
+    for r in rows:
+        by_tool.setdefault(r["tool"], []).append(r)
+    lines = ["| tool | version | checker | single FMU | coupled | max deviation (tolerance) |",
+             "|---|---|---|---|---|---|"]
+    for tool in TOOL_ORDER + sorted(set(by_tool) - set(TOOL_ORDER)):
+        rs = by_tool.get(tool)
+        if not rs:
+            continue
+        version = next((r["version"] for r in rs if r.get("version")), "")
+        cols = {"check": [], "single": [], "coupled": []}
+        for r in rs:
+            cols.setdefault(r["kind"], []).append(r)
+        cell = {k: ", ".join(_cell(r) for r in v) or "–" for k, v in cols.items()}
+        measured = [r for r in rs if r.get("deviation") is not None and r["status"] == "pass"]
+        if measured:
+            worst = max(measured, key=lambda r: float("inf") if r["deviation"] == "inf"
+                        else float(r["deviation"]))
+            dev = f"{_dev(worst['deviation'])} (≤ {_dev(worst['tolerance'])})"
+        else:
+            dev = "–"
+        lines.append(f"| {TOOL_NAMES.get(tool, tool)} | {version} | {cell['check']} | "
+                     f"{cell['single']} | {cell['coupled']} | {dev} |")
+    return "\n".join(lines)
+
+
+def detail_table(rows: list[dict]) -> str:
+    lines = ["| tool | check | result | max deviation | tolerance | compared with | notes |",
+             "|---|---|---|---|---|---|---|"]
+    order = {t: i for i, t in enumerate(TOOL_ORDER)}
+    for r in sorted(rows, key=lambda r: (order.get(r["tool"], 99), r["kind"], r["check"])):
+        notes = (r.get("detail") or "").replace("|", "\\|").replace("\n", " ")
+        allowed = [f for f in r.get("findings", []) if f.get("allowed")]
+        if allowed:
+            notes += (" " if notes else "") + f"{len(allowed)} tool message(s) allowed, " \
+                                              "see below"
+        lines.append(f"| {TOOL_NAMES.get(r['tool'], r['tool'])} | {r['check']} | "
+                     f"{SYMBOL.get(r['status'], r['status'])} | {_dev(r.get('deviation'))} | "
+                     f"{_dev(r.get('tolerance'))} | {r.get('reference', '')} | {notes} |")
+    return "\n".join(lines)
+
+
+def findings_list(rows: list[dict]) -> str:
+    seen = []
+    for r in rows:
+        for f in r.get("findings", []):
+            key = (r["tool"], f["level"], f["text"])
+            if key in [s[0] for s in seen]:
+                continue
+            seen.append((key, r["check"], f))
+    if not seen:
+        return "No tool logged a warning or an error."
+    lines = []
+    for (tool, level, text), check, f in seen:
+        verdict = f"allowed: {f['allowed']}" if f.get("allowed") else "**counted as a failure**"
+        lines.append(f"* {TOOL_NAMES.get(tool, tool)}, {check} ({f['about']}): "
+                     f"{level.upper()} `{text}` -- {verdict}")
+    return "\n".join(lines)
+
+
+def _replace_between(path: Path, text: str) -> bool:
+    begin, end = MARKERS[path]
+    if not path.is_file():
+        return False
+    src = path.read_text()
+    i, j = src.find(begin), src.find(end)
+    if i < 0 or j < i:
+        print(f"importer_matrix: markers {begin} / {end} not found in {path}", file=sys.stderr)
+        return False
+    new = src[: i + len(begin)] + "\n" + text.rstrip() + "\n" + src[j:]
+    if new != src:
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(new)
+        tmp.replace(path)
+    return True
+
+
+def render(rows: list[dict], write_docs: bool = True) -> str:
+    """Write out/importers/matrix.md and (``write_docs``) the README / docs tables; returns a
+    short text for the terminal."""
+    summary = summary_table(rows)
+    readme_block = (
+        "<!-- generated by tests/python/importers via scripts/importer_matrix.py; "
+        "do not edit by hand -->\n"
+        "Each importer runs the unchanged `dist/` FMUs; deviations are relative peak errors "
+        "against fmpy runs of the same FMU/inputs (single FMU) or the fmpy master with the "
+        "same exchange order (coupled); details, tolerances and every message the tools "
+        "logged: [docs/importers.md](docs/importers.md).\n\n" + summary)
+    doc_block = ("<!-- generated by tests/python/importers via scripts/importer_matrix.py; "
+                 "do not edit by hand -->\n" + summary + "\n\n### Every check\n\n"
+                 + detail_table(rows) + "\n\n### Warnings and errors the tools logged\n\n"
+                 + findings_list(rows))
+    OUT_DIR.mkdir(parents=True, exist_ok=True)
+    (OUT_DIR / "matrix.md").write_text(doc_block + "\n")
+    written = []
+    if write_docs:
+        for path, block in ((README, readme_block), (DOC, doc_block)):
+            if _replace_between(path, block):
+                written.append(str(path.relative_to(ROOT)))
+    note = (f"written to {', '.join(written)} and out/importers/matrix.md" if written else
+            "README.md / docs/importers.md not updated (partial run or no markers); "
+            "see out/importers/matrix.md")
+    return summary + "\n" + note
+
+
+def main() -> int:
+    rows = load_rows()
+    if not rows:
+        print("no rows in out/importers: run the importer tests first", file=sys.stderr)
+        return 1
+    complete = is_complete(rows)
+    if not complete:
+        missing = sorted(_expected() - {(r["tool"], r["check"]) for r in rows})
+        print(f"incomplete: missing {missing}", file=sys.stderr)
+    print(render(rows, write_docs=complete))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

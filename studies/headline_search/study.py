@@ -1,0 +1,65 @@
+#!/usr/bin/env python3
+"""Long search on the quarter-car headline metrics (the report runs a short one).
+
+For every bump width and both families of ``scripts/paper/search.py`` ("scale": the printed
+numbers in a continuous force unit S and length unit L; "free": all four Dahl parameters) it
+runs the cross-entropy search with a larger budget than the report and writes
+``studies/headline_search/out/results.json`` and ``results.md``.  The best "free" set at the
+default 2 s bump is the labelled fit ``FIT_2S`` in ``scripts/paper/params.py``.
+
+Run:  .venv/bin/python studies/headline_search/study.py   (about 5 min on 2 cores)
+"""
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1] / "scripts"))
+
+from paper import common, search  # noqa: E402
+
+WIDTHS = [0.25, 0.5, 1.0, 2.0, "step"]
+FAMILIES = ["scale", "free"]
+
+
+def job(args):
+    fam, width, seed = args
+    car = common.car_defaults()
+    t = time.time()
+    r = search.search(car, fam, width, n=400, iters=20, seed=seed)
+    return {"family": fam, "width": width, "seed": seed, "cost": r.cost, "params": r.params,
+            "extra": r.extra, "metrics": r.metrics, "elite": r.elite,
+            "n_evaluated": r.n_evaluated, "wall_s": time.time() - t}
+
+
+def main():
+    out = HERE / "out"
+    out.mkdir(exist_ok=True)
+    jobs = [(f, w, s) for f in FAMILIES for w in WIDTHS for s in (0, 1)]
+    t0 = time.time()
+    with ProcessPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as ex:
+        res = list(ex.map(job, jobs))
+    (out / "results.json").write_text(json.dumps(res, indent=1))
+    lines = ["| family | width | seed | cost | k_d | k_wa | k_wb | rho | S, L | peak 0/1/2 V cm "
+             "| red 1/2 V % | t_s 0/1/2 V s | dts 1/2 V s | sets with cost < 1 |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in res:
+        m, p = r["metrics"], r["params"]
+        lines.append(
+            f"| {r['family']} | {r['width']} | {r['seed']} | {r['cost']:.3g} | {p['k_d']:.4g} "
+            f"| {p['k_wa']:.4g} | {p['k_wb']:.4g} | {p['rho']:.4g} | "
+            f"{', '.join(f'{v:.3g}' for v in r['extra'].values()) or '-'} "
+            f"| {m['peak0_m']*100:.2f}/{m['peak1_m']*100:.2f}/{m['peak2_m']*100:.2f} "
+            f"| {m['red_1V_pct']:.2f}/{m['red_2V_pct']:.2f} "
+            f"| {m['ts0_s']:.2f}/{m['ts1_s']:.2f}/{m['ts2_s']:.2f} "
+            f"| {m['dts_1V_s']:+.2f}/{m['dts_2V_s']:+.2f} | {r['elite'].get('count', 0)} |")
+    (out / "results.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(f"(wall {time.time() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,503 @@
+"""Shared helpers of the importer matrix (tests/python/importers).
+
+Everything that both the pytest process and the engine driver subprocess
+(``engine_driver.py``) need: the single-FMU test cases (prescribed inputs), the SSD reader for
+parameter bindings, the "component-level bindings" SSP variant, result alignment and
+comparison, log classification, and the JSON rows from which ``scripts/importer_matrix.py``
+renders the matrix.
+
+Conventions
+-----------
+* A *result* is a dict of 1-D numpy arrays: ``time`` and ``"<component>.<variable>"``.  Row
+  ``n`` holds the values at communication point ``t_n = t0 + n h`` as the tool records them
+  there: after ``doStep`` to ``t_n`` and before the inputs for the next step are set (this is
+  what fmpy ``simulate_fmu``, fmi-sim, libcosim's observers and an ecos post-step listener all
+  record; see docs/importers.md).
+* Deviation = relative peak error ``max|a - b| / max|b|`` (``b`` the fmpy reference), the
+  largest over the compared signals.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import sys
+import time
+import zipfile
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[2]
+SCRIPTS = ROOT / "scripts"
+if str(SCRIPTS) not in sys.path:
+    sys.path.insert(0, str(SCRIPTS))
+
+import cosim  # noqa: E402
+
+#: where each importer test writes its JSON rows (read by scripts/importer_matrix.py)
+OUT_DIR = Path(os.environ.get("IMPORTER_OUT_DIR", ROOT / "out" / "importers"))
+
+#: communication step of every importer run [s]
+H = 1e-3
+
+#: tolerance for a tool whose exchange order is identical to the reference master: the
+#: models are integrated exactly, so the only differences are rounding and the tools' time
+#: arithmetic (ecos and fmpy.ssp accumulate ``t += h``; the Dahl rate ``rho*|v|`` = up to
+#: ~300 1/s amplifies such rounding a little)
+TOL_IDENTICAL = 1e-9
+
+# --------------------------------------------------------------------------------------------
+# single-FMU cases: prescribed inputs, held over each step (zero-order hold)
+# --------------------------------------------------------------------------------------------
+# Every input starts at its start value (0) so that row 0 is the same whether a tool applies
+# the t = 0 input before or after recording it (fmi-sim records first, fmpy applies first).
+
+
+def _v_rel(t: float) -> float:
+    return 0.3 * math.sin(2.0 * math.pi * 2.0 * t)          # m/s, +-0.3 at 2 Hz
+
+
+def _u(t: float) -> float:
+    return 1.0 - math.cos(math.pi * t)                       # V, 0 .. 2 V
+
+
+def _F_d(t: float) -> float:
+    return 400.0 * math.sin(2.0 * math.pi * 1.5 * t)         # N
+
+
+def _z_r(t: float) -> float:
+    return 0.02 * math.sin(2.0 * math.pi * 1.0 * t) ** 2     # m, 0 .. 2 cm
+
+
+@dataclass(frozen=True)
+class SingleCase:
+    """One FMU alone, driven by prescribed inputs."""
+
+    name: str                      # "damper" / "car" (also the instance name)
+    fmu: Path
+    inputs: Mapping[str, Callable[[float], float]]
+    parameters: Mapping[str, Any]
+    t_end: float
+    outputs: tuple[str, ...]
+
+    def grid(self) -> np.ndarray:
+        return cosim.comm_grid(0.0, self.t_end, H)
+
+    def input_table(self) -> np.ndarray:
+        """The inputs sampled on the grid, as fmpy's structured input array."""
+        g = self.grid()
+        names = list(self.inputs)
+        arr = np.zeros(len(g), dtype=[("time", float)] + [(n, float) for n in names])
+        arr["time"] = g
+        for n in names:
+            arr[n] = [self.inputs[n](t) for t in g]
+        return arr
+
+
+def single_cases() -> dict[str, SingleCase]:
+    md_outputs = {}
+    for key, path in (("damper", cosim.DAMPER_FMU), ("car", cosim.CAR_FMU)):
+        md = cosim.model_description(path)
+        md_outputs[key] = tuple(v.name for v in md.modelVariables
+                                if v.causality == "output" and v.type == "Real")
+    return {
+        "damper": SingleCase("damper", cosim.DAMPER_FMU, {"v_rel": _v_rel, "u": _u}, {}, 2.0,
+                             md_outputs["damper"]),
+        # road = 0: the road height is the input z_r, so both inputs are exercised
+        "car": SingleCase("car", cosim.CAR_FMU, {"F_d": _F_d, "z_r": _z_r}, {"road": 0}, 3.0,
+                          md_outputs["car"]),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# coupled system
+# --------------------------------------------------------------------------------------------
+
+#: signals compared in coupled runs: outputs without direct feed-through (dependencies="" in
+#: the ModelStructure), so their value at t_n does not depend on when a tool sets the inputs;
+#: the feed-through outputs (F, a_b, ...) are compared in the single-FMU runs
+COUPLED_SIGNALS = ("car.z_b", "car.z_w", "car.v_rel", "damper.w", "damper.E_dissipated")
+
+#: connections, docs/contract.md
+CONNECTIONS = (("car", "v_rel", "damper", "v_rel"), ("damper", "F", "car", "F_d"))
+
+
+# --------------------------------------------------------------------------------------------
+# SSD: parameter bindings (SSP 1.0)
+# --------------------------------------------------------------------------------------------
+
+SSP_NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+}
+for _p, _u_ns in SSP_NS.items():
+    ET.register_namespace(_p, _u_ns)
+
+
+def _q(prefix: str, tag: str) -> str:
+    return f"{{{SSP_NS[prefix]}}}{tag}"
+
+
+def _param_value(p: ET.Element):
+    for typ, conv in (("Real", float), ("Integer", int), ("Boolean", None), ("String", str)):
+        e = p.find(f"ssv:{typ}", SSP_NS)
+        if e is not None:
+            v = e.get("value")
+            if typ == "Boolean":
+                return typ, v.strip().lower() in ("true", "1")
+            return typ, conv(v)
+    raise ValueError(f"parameter {p.get('name')}: no value element")
+
+
+def _inline_sets(bindings: ET.Element | None):
+    """(set name, [(name, type, value)]) of the inline ParameterValues of a ParameterBindings
+    element (external ``source`` files are not used by make_ssp.py and are not supported)."""
+    out = []
+    if bindings is None:
+        return out
+    for b in bindings.findall("ssd:ParameterBinding", SSP_NS):
+        if b.get("source"):
+            raise NotImplementedError("ParameterBinding with a source file")
+        prefix = b.get("prefix", "")
+        for ps in b.findall("ssd:ParameterValues/ssv:ParameterSet", SSP_NS):
+            params = []
+            for p in ps.findall("ssv:Parameters/ssv:Parameter", SSP_NS):
+                typ, val = _param_value(p)
+                params.append((prefix + p.get("name"), typ, val))
+            out.append((ps.get("name"), params))
+    return out
+
+
+@dataclass
+class SsdInfo:
+    """What the importer tests need from ``SystemStructure.ssd``."""
+
+    components: dict[str, str]                       # name -> source
+    connectors: dict[str, list[tuple[str, str]]]     # component -> [(name, kind)]
+    connections: list[tuple[str, str, str, str]]
+    system_sets: list[tuple[str, list]]              # system-level bindings
+    component_sets: dict[str, list[tuple[str, list]]]
+    start_time: float
+    stop_time: float | None
+
+    def effective_parameters(self) -> dict[str, dict[str, Any]]:
+        """``{component: {variable: value}}`` as SSP 1.0 defines it: component bindings, then
+        system bindings (hierarchical names ``component.variable``), later bindings and higher
+        levels taking priority."""
+        eff: dict[str, dict[str, Any]] = {c: {} for c in self.components}
+        for comp, sets in self.component_sets.items():
+            for _, params in sets:
+                for name, _, value in params:
+                    eff[comp][name] = value
+        for _, params in self.system_sets:
+            for name, _, value in params:
+                comp, _, var = name.partition(".")
+                if comp in eff and var:
+                    eff[comp][var] = value
+        return eff
+
+    def binding_levels(self) -> set[str]:
+        levels = set()
+        if any(params for _, params in self.system_sets):
+            levels.add("system")
+        if any(params for sets in self.component_sets.values() for _, params in sets):
+            levels.add("component")
+        return levels
+
+    def component_set_names(self) -> list[str]:
+        return sorted({name for sets in self.component_sets.values() for name, _ in sets})
+
+
+def read_ssd(ssp_path) -> SsdInfo:
+    with zipfile.ZipFile(ssp_path) as zf:
+        root = ET.fromstring(zf.read("SystemStructure.ssd"))
+    system = root.find("ssd:System", SSP_NS)
+    comps, conns_of, comp_sets = {}, {}, {}
+    for c in system.findall("ssd:Elements/ssd:Component", SSP_NS):
+        name = c.get("name")
+        comps[name] = c.get("source")
+        conns_of[name] = [(k.get("name"), k.get("kind"))
+                          for k in c.findall("ssd:Connectors/ssd:Connector", SSP_NS)]
+        comp_sets[name] = _inline_sets(c.find("ssd:ParameterBindings", SSP_NS))
+    connections = [(k.get("startElement"), k.get("startConnector"), k.get("endElement"),
+                    k.get("endConnector"))
+                   for k in system.findall("ssd:Connections/ssd:Connection", SSP_NS)]
+    de = root.find("ssd:DefaultExperiment", SSP_NS)
+    start = float(de.get("startTime", 0.0)) if de is not None else 0.0
+    stop = float(de.get("stopTime")) if de is not None and de.get("stopTime") else None
+    return SsdInfo(comps, conns_of, connections,
+                   _inline_sets(system.find("ssd:ParameterBindings", SSP_NS)), comp_sets,
+                   start, stop)
+
+
+def fmpy_parameter_set(info: SsdInfo):
+    """The effective parameters as one fmpy ``ParameterSet`` (hierarchical names), the only
+    way to parametrise ``fmpy.ssp.simulation.simulate_ssp`` (it ignores the SSD's bindings)."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    ps = ParameterSet(name="effective")
+    for comp, params in info.effective_parameters().items():
+        for name, value in params.items():
+            typ = ("Boolean" if isinstance(value, bool) else
+                   "Integer" if isinstance(value, int) else "Real")
+            ps.parameters.append(Parameter(name=f"{comp}.{name}", type=typ, value=value))
+    return ps
+
+
+def ssp_with_component_bindings(src, dst, set_name: str = "scenario") -> Path:
+    """Copy of ``src`` whose system-level ParameterBinding is moved onto the components
+    (names without the ``component.`` prefix), everything else unchanged.
+
+    By SSP 1.0 both forms mean the same; ecos and libcosim read only the component-level one.
+    This is the form proposed for scripts/make_ssp.py (docs/importers.md)."""
+    src, dst = Path(src), Path(dst)
+    with zipfile.ZipFile(src) as zf:
+        root = ET.fromstring(zf.read("SystemStructure.ssd"))
+        members = {n: zf.read(n) for n in zf.namelist() if n != "SystemStructure.ssd"}
+    info_params = read_ssd(src).effective_parameters()
+    system = root.find("ssd:System", SSP_NS)
+    sb = system.find("ssd:ParameterBindings", SSP_NS)
+    if sb is not None:
+        system.remove(sb)
+    for c in system.findall("ssd:Elements/ssd:Component", SSP_NS):
+        old = c.find("ssd:ParameterBindings", SSP_NS)
+        if old is not None:
+            c.remove(old)
+        params = info_params.get(c.get("name"), {})
+        if not params:
+            continue
+        pbs = ET.Element(_q("ssd", "ParameterBindings"))
+        pb = ET.SubElement(pbs, _q("ssd", "ParameterBinding"))
+        pv = ET.SubElement(pb, _q("ssd", "ParameterValues"))
+        ps = ET.SubElement(pv, _q("ssv", "ParameterSet"), {"version": "1.0", "name": set_name})
+        plist = ET.SubElement(ps, _q("ssv", "Parameters"))
+        for name, value in params.items():
+            p = ET.SubElement(plist, _q("ssv", "Parameter"), {"name": name})
+            if isinstance(value, bool):
+                ET.SubElement(p, _q("ssv", "Boolean"), {"value": "true" if value else "false"})
+            elif isinstance(value, int):
+                ET.SubElement(p, _q("ssv", "Integer"), {"value": str(value)})
+            else:
+                ET.SubElement(p, _q("ssv", "Real"), {"value": repr(float(value))})
+        # schema order inside a Component: Connectors, ElementGeometry, ParameterBindings, ...
+        children = list(c)
+        pos = 0
+        for i, ch in enumerate(children):
+            if ch.tag in (_q("ssd", "Connectors"), _q("ssd", "ElementGeometry")):
+                pos = i + 1
+        c.insert(pos, pbs)
+    xml = ET.tostring(root, encoding="unicode", xml_declaration=False)
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("SystemStructure.ssd", '<?xml version="1.0" encoding="UTF-8"?>\n' + xml)
+        for n, data in members.items():
+            zf.writestr(n, data)
+    return dst
+
+
+# --------------------------------------------------------------------------------------------
+# comparison
+# --------------------------------------------------------------------------------------------
+
+
+def rel_peak(a, b) -> float:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    scale = float(np.max(np.abs(b))) if b.size else 0.0
+    if not np.all(np.isfinite(a)):
+        return math.inf
+    diff = float(np.max(np.abs(a - b))) if b.size else 0.0
+    return diff / scale if scale > 0 else diff
+
+
+def compare(result: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray],
+            signals: Iterable[str], n_expected: int | None = None,
+            time_atol: float = 1e-9) -> tuple[float, dict[str, float], int]:
+    """Compare row by row on the common length.  Returns (max deviation, per signal, rows).
+
+    Fails (AssertionError) if the time columns disagree or fewer than ``n_expected`` rows."""
+    n = min(len(result["time"]), len(reference["time"]))
+    if n_expected is not None:
+        assert n >= n_expected, f"only {n} rows, expected {n_expected}"
+    dt = float(np.max(np.abs(np.asarray(result["time"][:n]) - reference["time"][:n])))
+    assert dt <= time_atol, f"time columns differ by {dt:.3e} s"
+    errs = {s: rel_peak(result[s][:n], reference[s][:n]) for s in signals}
+    return max(errs.values()), errs, n
+
+
+# --------------------------------------------------------------------------------------------
+# logs
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Finding:
+    """A warning or error a tool printed or logged."""
+
+    source: str          # tool / channel
+    level: str           # "warning" / "error" / ...
+    text: str
+    about: str           # "our FMU" / "tool" / "system"
+    allowed: str = ""    # justification when it is not counted as a failure
+
+    def as_dict(self) -> dict:
+        return {"source": self.source, "level": self.level, "text": self.text,
+                "about": self.about, "allowed": self.allowed}
+
+
+def unexpected(findings: Iterable[Finding]) -> list[Finding]:
+    return [f for f in findings if not f.allowed]
+
+
+def format_findings(findings: Iterable[Finding]) -> str:
+    return "\n".join(f"  [{f.source}] {f.level.upper()}: {f.text}"
+                     + (f"  (allowed: {f.allowed})" if f.allowed else "") for f in findings)
+
+
+_SPDLOG = re.compile(r"^\[[0-9:. -]+\]\s+(?:\[0x[0-9a-f]+\]\s+)?(?:\[(?P<logger>[a-z]+)\]\s+)?"
+                     r"\[(?P<level>trace|debug|info|warning|warn|error|critical|fatal)\]\s*"
+                     r"(?P<text>.*)$")
+
+
+def spdlog_findings(text: str, source: str, fmu_markers: Iterable[str]) -> list[Finding]:
+    """Warning/error lines of ecos' and libcosim's logs (both use spdlog-like formats).
+    A line naming one of ``fmu_markers`` (instance names, file names, 'FMI status=') is
+    classified as being about our FMUs."""
+    out = []
+    markers = tuple(fmu_markers)
+    for line in text.splitlines():
+        m = _SPDLOG.match(line.strip())
+        level = None
+        if m:
+            level = m.group("level")
+            body = m.group("text")
+        else:
+            low = line.lower()
+            if re.search(r"\b(warning|error|fatal|exception)\b", low):
+                level, body = ("error" if ("error" in low or "exception" in low) else "warning"), line
+        if level in ("warning", "warn", "error", "critical", "fatal"):
+            about = "our FMU" if any(k in body for k in markers) else "tool"
+            out.append(Finding(source, "warning" if level.startswith("warn") else level,
+                               body.strip(), about))
+        # FMU messages forwarded with a non-ok FMI status at a lower log level: libcosim
+        # "[FMI status=warning, ...]", ecos "[debug] [<fmu path>] fmi2Error <message>" (ecos
+        # logs the FMUs' messages at debug level only, whatever their status)
+        elif m and (fm := re.search(r"FMI status=(warning|discard|error|fatal)|"
+                                    r"\bfmi2(Warning|Discard|Error|Fatal)\b", m.group("text"))):
+            level = (fm.group(1) or fm.group(2)).lower()
+            out.append(Finding(source, "warning" if level in ("warning", "discard") else "error",
+                               m.group("text").strip(), "our FMU"))
+    return out
+
+
+class FmiLogRecorder:
+    """fmpy logger callback (``simulate_fmu(logger=...)``) collecting FMU log messages."""
+
+    STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+
+    def __init__(self, source: str):
+        self.source = source
+        self.records: list[tuple[str, int, str, str]] = []
+
+    def __call__(self, component, instance_name, status, category, message):
+        def dec(b):
+            return b.decode("utf-8", "replace") if isinstance(b, bytes) else str(b)
+
+        self.records.append((dec(instance_name), int(status), dec(category), dec(message)))
+
+    def findings(self, about: str = "our FMU") -> list[Finding]:
+        return [Finding(self.source, self.STATUS[s] if 0 <= s < 6 else str(s),
+                        f"{i}: [{c}] {m}", about)
+                for i, s, c, m in self.records if s != 0]
+
+
+# --------------------------------------------------------------------------------------------
+# results: JSON rows for the matrix
+# --------------------------------------------------------------------------------------------
+
+#: the tools of the matrix, in table order: key -> display name
+TOOLS = {
+    "fmpy": "fmpy",
+    "fmu-manipulation-toolbox": "fmu-manipulation-toolbox",
+    "ecos": "ecos (ecospy)",
+    "libcosim": "libcosim (libcosimpy)",
+    "fmi-sim": "fmi-sim (rust-fmi, `fmi` crate)",
+}
+
+#: every check the matrix expects (tool, check); the README is rewritten only when all of
+#: them reported in the same session (a partial run, e.g. ``pytest -k ecos``, does not
+#: replace the table)
+EXPECTED_CHECKS = {
+    ("fmpy", "validate"), ("fmpy", "single damper"), ("fmpy", "single car"),
+    ("fmpy", "coupled .ssp"), ("fmpy", "container FMU"),
+    ("fmu-manipulation-toolbox", "fmutool -check"),
+    ("fmu-manipulation-toolbox", "fmucontainer .ssp"),
+    ("fmu-manipulation-toolbox", "fmucontainer .ssp + bindings"),
+    ("ecos", "single damper"), ("ecos", "single car"), ("ecos", "coupled API"),
+    ("ecos", "coupled .ssp"), ("ecos", "coupled .ssp (component bindings)"),
+    ("libcosim", "single damper"), ("libcosim", "single car"), ("libcosim", "coupled API"),
+    ("libcosim", "coupled .ssp"), ("libcosim", "coupled .ssp (component bindings)"),
+    ("fmi-sim", "single damper"), ("fmi-sim", "single car"),
+}
+
+
+@dataclass
+class Row:
+    tool: str
+    check: str
+    kind: str                       # "single" / "coupled" / "check"
+    status: str = "fail"            # pass / fail / xfail / skip
+    version: str = ""
+    deviation: float | None = None  # max relative peak deviation
+    tolerance: float | None = None
+    reference: str = ""
+    detail: str = ""
+    findings: list[dict] = field(default_factory=list)
+    seconds: float | None = None
+    errors: dict = field(default_factory=dict)
+
+    def write(self) -> Path:
+        OUT_DIR.mkdir(parents=True, exist_ok=True)
+        slug = re.sub(r"[^A-Za-z0-9]+", "_", f"{self.tool}__{self.check}").strip("_")
+        path = OUT_DIR / f"{slug}.json"
+        data = dict(self.__dict__)
+        if data["deviation"] is not None and not math.isfinite(data["deviation"]):
+            data["deviation"] = "inf"
+        data["written"] = time.time()
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+        tmp.replace(path)
+        return path
+
+
+def versions() -> dict[str, str]:
+    """Installed versions of the Python importer packages."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for dist in ("fmpy", "fmu-manipulation-toolbox", "ecospy", "libcosimpy"):
+        try:
+            out[dist] = version(dist)
+        except PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def which_fmi_sim() -> Path | None:
+    """The fmi-sim binary: $FMI_SIM, then .tools/bin (scripts/setup), then PATH."""
+    env = os.environ.get("FMI_SIM")
+    if env:
+        return Path(env)
+    local = ROOT / ".tools" / "bin" / "fmi-sim"
+    if local.is_file():
+        return local
+    found = shutil.which("fmi-sim")
+    return Path(found) if found else None
