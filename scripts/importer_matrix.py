@@ -38,16 +38,39 @@ TOOL_NAMES = {
     "libcosim": "libcosim (libcosimpy)",
     "fmi-sim": "fmi-sim (rust-fmi, `fmi` crate)",
 }
-SYMBOL = {"pass": "✓", "fail": "✗", "xfail": "✗ (known, xfail)", "skip": "–"}
+SYMBOL = {"pass": "✓", "fail": "✗", "xfail": "✗ xfail", "skip": "– skipped"}
+
+
+#: every check the matrix expects, (tool, check) in table order; the README is rewritten
+#: only when all of them reported in the same session (a partial run, e.g.
+#: ``pytest -k ecos``, does not replace the table)
+EXPECTED_CHECKS = (
+    ("fmpy", "validate"), ("fmpy", "single damper"), ("fmpy", "single car"),
+    ("fmpy", "coupled .ssp"), ("fmpy", "container FMU"),
+    ("fmu-manipulation-toolbox", "fmutool -check"),
+    ("fmu-manipulation-toolbox", "fmucontainer .ssp"),
+    ("fmu-manipulation-toolbox", "fmucontainer .ssp + bindings"),
+    ("ecos", "single damper"), ("ecos", "single car"), ("ecos", "coupled API"),
+    ("ecos", "coupled .ssp"), ("ecos", "coupled .ssp (component bindings)"),
+    ("libcosim", "single damper"), ("libcosim", "single car"), ("libcosim", "coupled API"),
+    ("libcosim", "coupled .ssp"), ("libcosim", "coupled .ssp (component bindings)"),
+    ("fmi-sim", "single damper"), ("fmi-sim", "single car"),
+)
+
+
+def _expected_list() -> list[tuple[str, str]]:
+    return list(EXPECTED_CHECKS)
 
 
 def _expected() -> set[tuple[str, str]]:
-    sys.path.insert(0, str(ROOT / "tests" / "python" / "importers"))
-    try:
-        from importer_common import EXPECTED_CHECKS
-    finally:
-        sys.path.pop(0)
-    return set(EXPECTED_CHECKS)
+    return set(_expected_list())
+
+
+def _order(r: dict) -> tuple:
+    exp = _expected_list()
+    key = (r["tool"], r["check"])
+    tools = {t: i for i, t in enumerate(TOOL_ORDER)}
+    return (tools.get(r["tool"], 99), exp.index(key) if key in exp else 999, r["check"])
 
 
 def load_rows(out_dir: Path = OUT_DIR, since: float | None = None) -> list[dict]:
@@ -86,12 +109,15 @@ def _cell(r: dict) -> str:
     for prefix in ("single ", "coupled "):
         if label.startswith(prefix):
             label = label[len(prefix):]
-    return f"{label} {SYMBOL.get(r['status'], r['status'])}"
+    s = f"{label} {SYMBOL.get(r['status'], r['status'])}"
+    if r.get("short"):
+        s += f" ({r['short']})"
+    return s
 
 
 def summary_table(rows: list[dict]) -> str:
     by_tool: dict[str, list[dict]] = {}
-    for r in rows:
+    for r in sorted(rows, key=_order):
         by_tool.setdefault(r["tool"], []).append(r)
     lines = ["| tool | version | checker | single FMU | coupled | max deviation (tolerance) |",
              "|---|---|---|---|---|---|"]
@@ -119,8 +145,7 @@ def summary_table(rows: list[dict]) -> str:
 def detail_table(rows: list[dict]) -> str:
     lines = ["| tool | check | result | max deviation | tolerance | compared with | notes |",
              "|---|---|---|---|---|---|---|"]
-    order = {t: i for i, t in enumerate(TOOL_ORDER)}
-    for r in sorted(rows, key=lambda r: (order.get(r["tool"], 99), r["kind"], r["check"])):
+    for r in sorted(rows, key=_order):
         notes = (r.get("detail") or "").replace("|", "\\|").replace("\n", " ")
         allowed = [f for f in r.get("findings", []) if f.get("allowed")]
         if allowed:
@@ -133,20 +158,21 @@ def detail_table(rows: list[dict]) -> str:
 
 
 def findings_list(rows: list[dict]) -> str:
-    seen = []
-    for r in rows:
+    """Every warning/error, grouped: one line per (tool, check, verdict)."""
+    groups: dict[tuple, list[str]] = {}
+    for r in sorted(rows, key=_order):
         for f in r.get("findings", []):
-            key = (r["tool"], f["level"], f["text"])
-            if key in [s[0] for s in seen]:
-                continue
-            seen.append((key, r["check"], f))
-    if not seen:
+            key = (r["tool"], r["check"], f["about"], f.get("allowed") or "")
+            text = f"{f['level'].upper()} `{f['text']}`"
+            if text not in groups.setdefault(key, []):
+                groups[key].append(text)
+    if not groups:
         return "No tool logged a warning or an error."
     lines = []
-    for (tool, level, text), check, f in seen:
-        verdict = f"allowed: {f['allowed']}" if f.get("allowed") else "**counted as a failure**"
-        lines.append(f"* {TOOL_NAMES.get(tool, tool)}, {check} ({f['about']}): "
-                     f"{level.upper()} `{text}` -- {verdict}")
+    for (tool, check, about, allowed), texts in groups.items():
+        verdict = f"allowed: {allowed}" if allowed else "**counted as a failure**"
+        lines.append(f"* {TOOL_NAMES.get(tool, tool)}, {check} (about: {about}): "
+                     f"{'; '.join(texts)} -- {verdict}")
     return "\n".join(lines)
 
 

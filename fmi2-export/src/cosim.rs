@@ -56,21 +56,23 @@ pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
 /// value reference and the value that was not set (`shown`, for a set) in the style of
 /// `fmi2SetReal`.
 fn derivative_row<M: Model>(vr: fmi2ValueReference, want: Causality, shown: Option<f64>) -> Result<&'static Variable<M>, Fail> {
-    let tail = shown.map(|x| format!("; value {x} not set")).unwrap_or_default();
+    // formatted only on the error paths (this runs on every call of a master's hot loop)
+    let tail = || shown.map(|x| format!("; value {x} not set")).unwrap_or_default();
     let vars = M::variables();
     let Some(v) = vars.get(vr as usize) else {
         return reject(format!(
             "unknown value reference {vr} (`{}` has value references 0..={}){tail}",
             M::info().model_identifier,
-            vars.len().saturating_sub(1)
+            vars.len().saturating_sub(1),
+            tail = tail()
         ));
     };
     if v.base_type() != BaseType::Real {
-        return reject(format!("value reference {vr} is `{}`, a {:?} variable, not Real (only Real variables have derivatives){tail}", v.name, v.base_type()));
+        return reject(format!("value reference {vr} is `{}`, a {:?} variable, not Real (only Real variables have derivatives){}", v.name, v.base_type(), tail()));
     }
     if v.causality != want {
         let what = if want == Causality::Input { "only inputs take derivatives" } else { "only outputs provide derivatives" };
-        return reject(format!("variable `{}` (vr {vr}) has causality {:?}: {what}{tail}", v.name, v.causality));
+        return reject(format!("variable `{}` (vr {vr}) has causality {:?}: {what}{}", v.name, v.causality, tail()));
     }
     Ok(v)
 }

@@ -228,8 +228,8 @@ def experiments(U: float = U_PULSE) -> dict[str, tuple[str, list[Waveform]]]:
 def plot_experiment(runs: Sequence[BenchRun], title: str, path, reference: BenchRun | None = None):
     """F-t (whole run), F-v and F-x (last cycle), overlaying the waveforms; u(t) underneath."""
     plt = common.pyplot()
-    fig = plt.figure(figsize=(14, 8.2))
-    gs = fig.add_gridspec(3, 3, height_ratios=[2.2, 1.0, 0.08], hspace=0.45, wspace=0.28)
+    fig = plt.figure(figsize=(14, 7.6))
+    gs = fig.add_gridspec(2, 3, height_ratios=[2.2, 1.0], hspace=0.42, wspace=0.28)
     ax_t = fig.add_subplot(gs[0, 0])
     ax_v = fig.add_subplot(gs[0, 1])
     ax_x = fig.add_subplot(gs[0, 2])
@@ -248,7 +248,8 @@ def plot_experiment(runs: Sequence[BenchRun], title: str, path, reference: Bench
         ax_v.plot(r.v[sl], r.F[sl], color=c, ls=ls, lw=1.1, label=lab)
         window = max(window, r.window)
         ax_x.plot(r.x[sl] * 100, r.F[sl], color=c, ls=ls, lw=1.1, label=lab)
-        ax_u.plot(r.t, r.u, color=c, ls=ls, lw=1.0, drawstyle="steps-post")
+        off = 0.0 if ref or len(runs) <= 2 else 0.04 * (i - (1 if reference is not None else 0))
+        ax_u.plot(r.t, r.u + off, color=c, ls=ls, lw=1.0, drawstyle="steps-post")
     r0 = all_runs[0]
     ax_p.plot(r0.t, r0.x * 100, "k-", lw=1, label="displacement x [cm]")
     ax_p.plot(r0.t, r0.v * 10, "k--", lw=1, label="velocity v [dm/s] (= v_rel x 10)")
@@ -267,14 +268,15 @@ def plot_experiment(runs: Sequence[BenchRun], title: str, path, reference: Bench
     ax_x.set_title(f"F - x (last {window:g} s)")
     ax_u.set_xlabel("time t [s]")
     ax_u.set_ylabel("coil voltage u [V]")
-    ax_u.set_title("u(t) fed to the damper input u")
+    ax_u.set_title("u(t) fed to the damper input u" + (" (curves offset by 0.04 V)"
+                                                       if len(runs) > 2 else ""))
     for ax in (ax_v, ax_x):
         ax.axhline(0, color="k", lw=0.5)
         ax.axvline(0, color="k", lw=0.5)
     ax_t.axhline(0, color="k", lw=0.5)
     handles, labels = ax_t.get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 5), fontsize=9,
-               frameon=False)
+    fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.035),
+               ncol=min(len(labels), 3), fontsize=9, frameon=False)
     p = common.fmt_params(r0.params)
     law = int(r0.params.get("voltage_law", 0))
     fig.suptitle(f"{title}\ndamper FMU alone, {p}, voltage_law = {law}; "

@@ -128,7 +128,10 @@ def plot_bump(sets: Mapping[str, tuple], car: Mapping, path, title: str,
                     zf = mm["z_end_mm"] / 10
                     az.axvline(t_edge + mm["t_s"], color=colors[i], lw=0.8, ls=":")
                     az.axhspan(zf - band, zf + band, color=colors[i], alpha=0.08)
-            az.set_xlim(float(car["bump_start"]), r["time"][-1])
+            zr = first["car.z_r_used"]
+            changes = np.nonzero(np.diff(zr))[0]
+            t_last = first["time"][changes[-1] + 1] if changes.size else float(car["bump_start"])
+            az.set_xlim(max(0.0, t_last - 0.2), r["time"][-1])
             az.set_ylim(-1.0, 1.0)
             az.set_xlabel("time t [s]")
             az.set_ylabel("z_b [cm] (zoom)")

@@ -75,6 +75,7 @@ class Runs:
 
 
 def _rel(a, b):
+    """Relative difference of ``a`` from ``b``; ``inf`` when ``b == 0`` (nothing predicted)."""
     return abs(a - b) / abs(b) if b else math.inf
 
 
@@ -127,7 +128,7 @@ def square_jumps(runs: Runs) -> Check:
     r = runs(Waveform("pos_square", U))
     js = bench.jumps(r)
     smooth = bench.max_smooth_step(r)
-    errs = [abs(j["jump_measured_N"] - j["jump_eq1_N"]) / abs(j["jump_eq1_N"]) for j in js]
+    errs = [_rel(j["jump_measured_N"], j["jump_eq1_N"]) for j in js]
     ratio = min(abs(j["raw_step_N"]) for j in js) / smooth
     ok = len(js) >= 4 and max(errs) <= REL_TOL and ratio >= JUMP_RATIO
     return Check("C4", "a square pulse makes the force jump where the voltage jumps, by the "
@@ -173,7 +174,7 @@ def symmetric_jumps(runs: Runs) -> Check:
     rq = runs(Waveform("sym_square", U))
     rs = runs(Waveform("sym_sine", U))
     js = bench.jumps(rq)
-    errs = [abs(j["jump_measured_N"] - j["jump_eq1_N"]) / abs(j["jump_eq1_N"]) for j in js]
+    errs = [_rel(j["jump_measured_N"], j["jump_eq1_N"]) for j in js]
     sine_step = float(np.max(np.abs(np.diff(rs.F[int(0.3 / rs.h):]))))
     sq = min(abs(j["raw_step_N"]) for j in js)
     ok = max(errs) <= REL_TOL and sq >= JUMP_RATIO * sine_step

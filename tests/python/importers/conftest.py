@@ -3,9 +3,10 @@
 Every test here runs our FMUs (or the coupled system) in one independent importer, compares
 the result with an fmpy run of the same thing and fails on any warning or error the tool logs
 about our FMUs.  Each test also writes one JSON row to ``out/importers/`` (fixture
-``matrix_row``); at the end of the session ``scripts/importer_matrix.py`` renders the rows
-into the table of README.md and docs/importers.md -- only when every expected check reported
-in this session, so a partial run (``pytest -k ecos``) never replaces the table.
+``matrix_row``, one file per check, overwritten by the next run); at the end of the session
+``scripts/importer_matrix.py`` renders the rows into the table of README.md and
+docs/importers.md -- only when every expected check reported in this session, so a partial
+run (``pytest -k ecos``) never replaces the table (it renders out/importers/matrix.md only).
 """
 
 from __future__ import annotations
@@ -21,14 +22,15 @@ import numpy as np
 import pytest
 
 HERE = Path(__file__).resolve().parent
+# appended, not prepended: the test modules import importer_common by its plain name, and
+# nothing here may shadow tests/python's own modules (conftest, reference)
 if str(HERE) not in sys.path:
-    sys.path.insert(0, str(HERE))
+    sys.path.append(str(HERE))
 
 import importer_common as ic  # noqa: E402
 
 ROOT = ic.ROOT
-sys.path.insert(0, str(ROOT / "scripts"))
-import importer_matrix  # noqa: E402
+import importer_matrix  # noqa: E402  (scripts/ is on sys.path via importer_common)
 
 _SESSION = {"start": None, "active": False, "summary": None}
 
@@ -51,9 +53,6 @@ def pytest_collection_modifyitems(session, config, items):
     if any(_is_importer_item(i) for i in items):
         _SESSION["active"] = True
         _SESSION["start"] = time.time()
-        ic.OUT_DIR.mkdir(parents=True, exist_ok=True)
-        for p in ic.OUT_DIR.glob("*.json"):
-            p.unlink()
 
 
 @pytest.hookimpl(hookwrapper=True)
@@ -67,10 +66,13 @@ def pytest_runtest_makereport(item, call):
 def pytest_sessionfinish(session, exitstatus):
     if not _SESSION["active"]:
         return
-    rows = importer_matrix.load_rows(ic.OUT_DIR, since=_SESSION["start"])
-    complete = importer_matrix.is_complete(rows)
+    # one file per (tool, check): the latest row of each; the README/docs table is rewritten
+    # only when every expected check reported in this session
+    rows = importer_matrix.load_rows(ic.OUT_DIR)
+    fresh = importer_matrix.load_rows(ic.OUT_DIR, since=_SESSION["start"])
+    complete = importer_matrix.is_complete(fresh)
     try:
-        msg = importer_matrix.render(rows, write_docs=complete)
+        msg = importer_matrix.render(fresh if complete else rows, write_docs=complete)
     except Exception as e:  # never turn a rendering problem into a test failure
         msg = f"importer matrix: rendering failed: {e!r}"
     _SESSION["summary"] = msg

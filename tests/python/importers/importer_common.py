@@ -21,9 +21,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import shutil
 import sys
 import time
 import zipfile
@@ -42,8 +40,10 @@ if str(SCRIPTS) not in sys.path:
 
 import cosim  # noqa: E402
 
+import importer_matrix  # noqa: E402
+
 #: where each importer test writes its JSON rows (read by scripts/importer_matrix.py)
-OUT_DIR = Path(os.environ.get("IMPORTER_OUT_DIR", ROOT / "out" / "importers"))
+OUT_DIR = importer_matrix.OUT_DIR
 
 #: communication step of every importer run [s]
 H = 1e-3
@@ -423,30 +423,9 @@ class FmiLogRecorder:
 # results: JSON rows for the matrix
 # --------------------------------------------------------------------------------------------
 
-#: the tools of the matrix, in table order: key -> display name
-TOOLS = {
-    "fmpy": "fmpy",
-    "fmu-manipulation-toolbox": "fmu-manipulation-toolbox",
-    "ecos": "ecos (ecospy)",
-    "libcosim": "libcosim (libcosimpy)",
-    "fmi-sim": "fmi-sim (rust-fmi, `fmi` crate)",
-}
-
-#: every check the matrix expects (tool, check); the README is rewritten only when all of
-#: them reported in the same session (a partial run, e.g. ``pytest -k ecos``, does not
-#: replace the table)
-EXPECTED_CHECKS = {
-    ("fmpy", "validate"), ("fmpy", "single damper"), ("fmpy", "single car"),
-    ("fmpy", "coupled .ssp"), ("fmpy", "container FMU"),
-    ("fmu-manipulation-toolbox", "fmutool -check"),
-    ("fmu-manipulation-toolbox", "fmucontainer .ssp"),
-    ("fmu-manipulation-toolbox", "fmucontainer .ssp + bindings"),
-    ("ecos", "single damper"), ("ecos", "single car"), ("ecos", "coupled API"),
-    ("ecos", "coupled .ssp"), ("ecos", "coupled .ssp (component bindings)"),
-    ("libcosim", "single damper"), ("libcosim", "single car"), ("libcosim", "coupled API"),
-    ("libcosim", "coupled .ssp"), ("libcosim", "coupled .ssp (component bindings)"),
-    ("fmi-sim", "single damper"), ("fmi-sim", "single car"),
-}
+# the tools and the checks the matrix expects live in scripts/importer_matrix.py (stdlib
+# only, so it can re-render the table without the test dependencies)
+from importer_matrix import EXPECTED_CHECKS, TOOL_NAMES as TOOLS  # noqa: E402,F401
 
 
 @dataclass
@@ -460,6 +439,7 @@ class Row:
     tolerance: float | None = None
     reference: str = ""
     detail: str = ""
+    short: str = ""                 # a few words shown in the README matrix
     findings: list[dict] = field(default_factory=list)
     seconds: float | None = None
     errors: dict = field(default_factory=dict)
@@ -489,15 +469,3 @@ def versions() -> dict[str, str]:
         except PackageNotFoundError:
             out[dist] = None
     return out
-
-
-def which_fmi_sim() -> Path | None:
-    """The fmi-sim binary: $FMI_SIM, then .tools/bin (scripts/setup), then PATH."""
-    env = os.environ.get("FMI_SIM")
-    if env:
-        return Path(env)
-    local = ROOT / ".tools" / "bin" / "fmi-sim"
-    if local.is_file():
-        return local
-    found = shutil.which("fmi-sim")
-    return Path(found) if found else None

@@ -82,7 +82,9 @@ def fmi_sim(request) -> Path:
         p = subprocess.run([cargo, "install", "--locked", "--debug", "--quiet", "fmi-sim",
                             "--version", FMI_SIM_VERSION, "--root", str(CACHE),
                             "--target-dir", str(target)],
-                           capture_output=True, text=True, timeout=BUILD_TIMEOUT)
+                           capture_output=True, text=True, timeout=BUILD_TIMEOUT,
+                           # no debug info: a smaller binary, a shorter build
+                           env={**os.environ, "CARGO_PROFILE_DEV_DEBUG": "0"})
         shutil.rmtree(target, ignore_errors=True)
         dt = time.perf_counter() - t0
         (CACHE / "build-seconds.txt").write_text(f"{dt:.0f}\n")

@@ -116,6 +116,7 @@ def test_fmpy_ssp(dist_ssp, ssp_info, refs, t_end, versions, matrix_row, report,
     shifted = {k: v[1:m + 1] for k, v in ref.items()}
     dev, errs, n = ic.compare(aligned, shifted, ic.COUPLED_SIGNALS, n_expected=n_ref - 1)
     row.deviation, row.errors = dev, errs
+    row.short = "parameters passed as parameter_set"
     row.detail = ("simulate_ssp ignores the SSD's ParameterBindings and DefaultExperiment: "
                   "the test passes the SSD's parameters as `parameter_set` and the stop time")
     report(f"fmpy.ssp shipped .ssp at {u:g} V: {dev:.1e} vs cosim.py ssp scheme")
@@ -235,7 +236,7 @@ def test_fmpy_container_fmu(tmp_path, ssp_scenario, refs, t_end, versions, matri
     row.deviation, row.errors = dev, errs
     row.detail = ("built with fmpy.container_fmu; workarounds for fmpy 0.3.32: time variable "
                   "at value reference 0, container.json " + "; ".join(sorted(set(notes)))
-                  + f"; z_b vs the latched (ssp) master: {other:.0e}")
+                  + f"; z_b vs the latched (ssp) master: {other:.1e}")
     report(f"fmpy container FMU at {u:g} V: {dev:.1e} vs cosim.py jacobi; z_b {other:.1e} vs ssp")
     assert not findings, ic.format_findings(findings)
     assert dev <= ic.TOL_IDENTICAL, errs

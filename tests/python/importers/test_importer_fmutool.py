@@ -162,11 +162,14 @@ def test_fmucontainer_cli_on_shipped_ssp(tmp_path, dist_ssp, refs, t_end, versio
         fmu, t_end, outputs=["quarter_car.v_rel", "mr_damper.F"])
     findings = build_findings + run_findings
     row.findings = [f.as_dict() for f in findings]
-    ref = refs.coupled("ssp", 0.0)
+    # the container runs at the FMUs' start values: u = 0 V and the car's default road
+    road = int(ic.cosim.parameter_defaults(ic.cosim.CAR_FMU)["road"])
+    ref = refs.coupled("ssp", 0.0, {"road": road})
     got = {"time": np.asarray(res["time"]), "car.v_rel": np.asarray(res["quarter_car.v_rel"]),
            "damper.F": np.asarray(res["mr_damper.F"])}
     dev, errs, n = ic.compare(got, ref, ("car.v_rel", "damper.F"), n_expected=len(ref["time"]))
     row.deviation, row.errors = dev, errs
+    row.short = "runs, at the FMU defaults: its SSP reader drops the bindings"
     exposed = sorted(k for k, c in ports.items() if c in ("input", "output", "parameter"))
     row.detail = ("builds and runs in fmpy; the container has no inputs/outputs/parameters "
                   f"({exposed or 'none'} exposed): fmucontainer's SSP reader ignores "
@@ -237,6 +240,7 @@ def test_fmucontainer_ssp_with_bindings(tmp_path, dist_ssp, ssp_info, refs, t_en
     got = {"time": np.asarray(res["time"]), **{s: np.asarray(res[s]) for s in ic.COUPLED_SIGNALS}}
     dev, errs, n = ic.compare(got, ref, ic.COUPLED_SIGNALS, n_expected=len(ref["time"]))
     row.deviation, row.errors = dev, errs
+    row.short = "bindings added through its API"
     row.detail = ("Assembly(ssp) + the SSD's parameters as START values, u/z_r as inputs, "
                   "all outputs exposed (what the SSP reader drops)")
     report(f"fmucontainer API on the .ssp + bindings, run in fmpy at {u:g} V: {dev:.1e} vs "

@@ -1,0 +1,191 @@
+//! Call-sequence fuzzing of both FMUs (property-based, proptest): random sequences of FMI 2.0
+//! calls with random and hostile arguments, every call checked by the oracle of
+//! `reliability_harness.rs` (no crash, no panic, only allowed statuses, the right answer for the
+//! state and the arguments, every error logged with a reason, rejected calls change nothing,
+//! the instance still works at the end).
+//!
+//! * `corpus_replays_cleanly`: every sequence kept in `tests/fuzz-corpus/*.json` (the
+//!   regression corpus: sequences that reached new (function, state, status, reason) outcomes
+//!   in long runs, plus minimized failures) is replayed first.
+//! * `random_call_sequences_keep_every_invariant`: `FUZZ_CASES` new sequences per FMU (default
+//!   1500), up to `FUZZ_MAX_LEN` operations each (default 60), from the seed `FUZZ_SEED`
+//!   (default fixed, so CI is reproducible; set it to explore). A failure is shrunk by proptest
+//!   to a minimal sequence, printed, and written to `$CARGO_TARGET_TMPDIR/fuzz-failure-*.json`
+//!   (copy it into `tests/fuzz-corpus/` once fixed). The sequence being run is always in
+//!   `$CARGO_TARGET_TMPDIR/fuzz-current-<fmu>.json`, so a crash of the process can be replayed.
+//!   `FUZZ_UPDATE_CORPUS=1` saves every sequence that reached a new outcome into the corpus.
+//!
+//! Longer run (see docs/reliability.md):
+//! `FUZZ_CASES=100000 FUZZ_SEED=$RANDOM cargo test --release -p integration-tests --test reliability_fuzz -- --nocapture`
+
+#[path = "reliability_common.rs"]
+mod rcommon;
+#[path = "reliability_harness.rs"]
+mod harness;
+
+use harness::{Ctx, Harness, Sequence, Stats};
+use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestError, TestRng, TestRunner};
+use rcommon::{env_or, figure, lib};
+use std::cell::RefCell;
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+
+const FMUS: [(&str, &str); 2] = [("mr_damper", "quarter_car"), ("quarter_car", "mr_damper")];
+
+fn corpus_dir() -> PathBuf {
+    integration_tests::repo_root().join("tests").join("fuzz-corpus")
+}
+
+fn ctx(name: &str, other: &str) -> Ctx {
+    Ctx::new(lib(name), lib(other))
+}
+
+/// The corpus files, sorted.
+fn corpus() -> Vec<(PathBuf, Sequence)> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(corpus_dir())
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json")).collect())
+        .unwrap_or_default();
+    files.sort();
+    files
+        .into_iter()
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            let seq = Sequence::from_json(&text).unwrap_or_else(|e| panic!("{}: not a fuzz sequence: {e}", p.display()));
+            (p, seq)
+        })
+        .collect()
+}
+
+fn run_one(ctx: &Ctx, seq: &Sequence, stats: &mut Stats) -> Result<(), String> {
+    let mut h = Harness::new(ctx);
+    h.trace = std::env::var_os("FUZZ_TRACE").is_some();
+    let r = h.run(seq);
+    let st = std::mem::take(&mut h.stats);
+    drop(h);
+    stats.merge(st);
+    r
+}
+
+#[test]
+fn corpus_replays_cleanly() {
+    let files = corpus();
+    assert!(!files.is_empty(), "tests/fuzz-corpus/ holds no *.json sequence");
+    let mut stats = Stats::default();
+    let mut failures = Vec::new();
+    for (name, other) in FMUS {
+        let c = ctx(name, other);
+        for (p, seq) in files.iter().filter(|(_, s)| s.fmu == name) {
+            if let Err(e) = run_one(&c, seq, &mut stats) {
+                failures.push(format!("{}: {e}", p.display()));
+            }
+        }
+    }
+    figure(&format!("fuzz corpus replay ({} files): {}", files.len(), stats.summary()));
+    report_findings(&stats);
+    assert!(failures.is_empty(), "corpus sequences fail:\n{}", failures.join("\n"));
+}
+
+fn seed_bytes(seed: u64) -> [u8; 32] {
+    let mut g = rcommon::SplitMix(seed);
+    let mut out = [0u8; 32];
+    for c in out.chunks_mut(8) {
+        c.copy_from_slice(&g.next_u64().to_le_bytes());
+    }
+    out
+}
+
+fn report_findings(stats: &Stats) {
+    for (kind, (n, examples)) in &stats.findings {
+        figure(&format!("finding (not a failure): {kind}: {n} times, e.g. {}", examples.join("; ")));
+    }
+}
+
+#[test]
+fn random_call_sequences_keep_every_invariant() {
+    let cases: u32 = env_or("FUZZ_CASES", 1500);
+    let max_len: usize = env_or("FUZZ_MAX_LEN", 60);
+    let seed: u64 = env_or("FUZZ_SEED", 0x5eed_f00d_2024);
+    let update = std::env::var_os("FUZZ_UPDATE_CORPUS").is_some_and(|v| v != "0");
+    let tmp = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let mut total = Stats::default();
+    let t0 = std::time::Instant::now();
+    // Outcomes the corpus already reaches (only needed to grow it).
+    let mut known = BTreeSet::new();
+    if update {
+        let mut st = Stats::default();
+        for (name, other) in FMUS {
+            let c = ctx(name, other);
+            for (_, seq) in corpus().iter().filter(|(_, s)| s.fmu == name) {
+                let _ = run_one(&c, seq, &mut st);
+            }
+        }
+        known = st.coverage;
+    }
+    let mut saved = 0;
+    for (k, (name, other)) in FMUS.into_iter().enumerate() {
+        let c = ctx(name, other);
+        let config = Config { cases, failure_persistence: None, max_shrink_iters: 20_000, ..Config::default() };
+        let mut runner = TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &seed_bytes(seed.wrapping_add(k as u64))));
+        let stats = RefCell::new(Stats::default());
+        let known_cell = RefCell::new(std::mem::take(&mut known));
+        let saved_cell = RefCell::new(0usize);
+        let current = tmp.join(format!("fuzz-current-{name}.json"));
+        let result = runner.run(&harness::sequence(name, c.n_vars(), max_len), |seq| {
+            let _ = std::fs::write(&current, seq.to_json());
+            let mut st = Stats::default();
+            let r = run_one(&c, &seq, &mut st);
+            if r.is_ok() && update {
+                let mut kn = known_cell.borrow_mut();
+                let new: Vec<&String> = st.coverage.iter().filter(|x| !kn.contains(*x)).collect();
+                if !new.is_empty() {
+                    let text = seq.to_json();
+                    let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+                    let p = corpus_dir().join(format!("{name}-{h:016x}.json"));
+                    std::fs::create_dir_all(corpus_dir()).unwrap();
+                    std::fs::write(&p, text).unwrap();
+                    *saved_cell.borrow_mut() += 1;
+                    kn.extend(st.coverage.iter().cloned());
+                }
+            }
+            stats.borrow_mut().merge(st);
+            r.map_err(TestCaseError::fail)
+        });
+        known = known_cell.into_inner();
+        saved += saved_cell.into_inner();
+        let st = stats.into_inner();
+        figure(&format!("fuzz {name} (seed {seed:#x}, {cases} cases, up to {max_len} ops): {}", st.summary()));
+        total.merge(st);
+        match result {
+            Ok(()) => {}
+            Err(TestError::Fail(why, minimal)) => {
+                let p = tmp.join(format!("fuzz-failure-{name}.json"));
+                std::fs::write(&p, minimal.to_json()).unwrap();
+                panic!(
+                    "{name}: invariant violated: {why}\nminimal sequence (written to {}; replay with FUZZ_TRACE=1 after copying it into tests/fuzz-corpus/):\n{}",
+                    p.display(),
+                    minimal.to_json()
+                );
+            }
+            Err(e) => panic!("{name}: fuzzing aborted: {e}"),
+        }
+    }
+    figure(&format!("fuzz total: {} in {:.1} s", total.summary(), t0.elapsed().as_secs_f64()));
+    if update {
+        figure(&format!("fuzz corpus: {saved} new sequences saved into tests/fuzz-corpus/"));
+    }
+    report_findings(&total);
+    // The run must actually reach deep: every function called in an allowed state with OK.
+    for f in [
+        "fmi2DoStep | StepComplete | fmi2OK",
+        "fmi2DoStep | Error | fmi2Error",
+        "fmi2SetFMUstate | Error | fmi2OK",
+        "fmi2DeSerializeFMUstate | StepComplete | fmi2OK",
+        "fmi2DeSerializeFMUstate | StepComplete | fmi2Error",
+        "fmi2GetReal | Terminated | fmi2OK",
+        "fmi2Reset | Error | fmi2OK",
+    ] {
+        if cases >= 500 {
+            assert!(total.coverage.iter().any(|k| k.starts_with(f)), "the fuzz run never reached `{f}`: increase FUZZ_CASES or fix the strategies");
+        }
+    }
+}
