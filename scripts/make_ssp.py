@@ -16,8 +16,8 @@ Further *unconnected* output connectors (car ``z_b, z_w, x_rel, a_b, z_r_used``,
 ``w, E_dissipated, P_coil``) are declared so that fmpy's SSP runner, which records
 connectors only, records them.
 
-Parameters: one system-level ``ParameterBinding`` with inline ``ParameterValues`` (an
-``ssv:ParameterSet``) holding, with hierarchical names (``car.m_b``, ``damper.k_d``, ...),
+Parameters: one ``ParameterBinding`` per component with inline ``ParameterValues`` (an
+``ssv:ParameterSet``; ecos and libcosim read bindings only inside components) holding
 every parameter of both FMUs at its ``modelDescription.xml`` start value (the paper's values)
 with the scenario overrides: ``car.road = 1`` (the 5 cm square bump) and the constant coil
 voltage ``damper.u``.  ``u`` is an *input* of the damper; SSP 1.0 allows parameter bindings
@@ -107,22 +107,7 @@ def ssd_xml(parameters: dict, start_time: float, stop_time: float, voltage: floa
            f'generationTool="scripts/make_ssp.py" '
            f'description={quoteattr(f"Quarter car with MR damper, 5 cm square bump, u = {voltage:g} V")}>',
            f'  <ssd:System name="{SSP_NAME}">',
-           "    <ssd:ParameterBindings>",
-           "      <ssd:ParameterBinding>",
-           "        <ssd:ParameterValues>",
-           f'          <ssv:ParameterSet version="1.0" name="bump_{voltage:g}V">',
-           "            <ssv:Parameters>"]
-    for comp in COMPONENTS:
-        for name, value in parameters[comp].items():
-            typ, text = _literal(value)
-            out.append(f'              <ssv:Parameter name="{comp}.{name}">'
-                       f'<ssv:{typ} value="{text}"/></ssv:Parameter>')
-    out += ["            </ssv:Parameters>",
-            "          </ssv:ParameterSet>",
-            "        </ssd:ParameterValues>",
-            "      </ssd:ParameterBinding>",
-            "    </ssd:ParameterBindings>",
-            "    <ssd:Elements>"]
+           "    <ssd:Elements>"]
     for comp, (source, connectors) in COMPONENTS.items():
         out.append(f'      <ssd:Component name="{comp}" type="application/x-fmu-sharedlibrary" '
                    f'source="{source}">')
@@ -131,6 +116,20 @@ def ssd_xml(parameters: dict, start_time: float, stop_time: float, voltage: floa
             out.append(f'          <ssd:Connector name="{name}" kind="{kind}"><ssc:Real/>'
                        f'</ssd:Connector>')
         out.append("        </ssd:Connectors>")
+        out += ["        <ssd:ParameterBindings>",
+                "          <ssd:ParameterBinding>",
+                "            <ssd:ParameterValues>",
+                f'              <ssv:ParameterSet version="1.0" name="bump_{voltage:g}V">',
+                "                <ssv:Parameters>"]
+        for name, value in parameters[comp].items():
+            typ, text = _literal(value)
+            out.append(f'                  <ssv:Parameter name="{name}">'
+                       f'<ssv:{typ} value="{text}"/></ssv:Parameter>')
+        out += ["                </ssv:Parameters>",
+                "              </ssv:ParameterSet>",
+                "            </ssd:ParameterValues>",
+                "          </ssd:ParameterBinding>",
+                "        </ssd:ParameterBindings>"]
         out.append("      </ssd:Component>")
     out += ["    </ssd:Elements>", "    <ssd:Connections>"]
     for se, sc, ee, ec in CONNECTIONS:
@@ -171,18 +170,22 @@ def write_ssp(out=DEFAULT_OUT, voltage: float = DEFAULT_VOLTAGE, stop_time: floa
 
 
 def read_parameter_set(ssp_path):
-    """The SSD's system-level parameter bindings merged into one ``fmpy`` ParameterSet
-    (later bindings take priority), for ``simulate_ssp(..., parameter_set=...)``."""
+    """The SSD's parameter bindings (per component, plus any at system level) merged into one
+    ``fmpy`` ParameterSet with hierarchical names (``car.m_b``; later bindings take
+    priority), for ``simulate_ssp(..., parameter_set=...)``."""
     from fmpy.ssp.ssd import ParameterSet, read_ssd
 
     ssd = read_ssd(str(ssp_path))
     merged: dict[str, object] = {}
-    for binding in ssd.system.parameterBindings:
-        prefix = binding.prefix or ""
-        for pset in binding.parameterValues:
-            for p in pset.parameters:
-                p.name = prefix + p.name
-                merged[p.name] = p
+    scopes = [(e.name + ".", e.parameterBindings) for e in ssd.system.elements]
+    scopes.append(("", ssd.system.parameterBindings))
+    for scope, bindings in scopes:
+        for binding in bindings:
+            prefix = scope + (binding.prefix or "")
+            for pset in binding.parameterValues:
+                for p in pset.parameters:
+                    p.name = prefix + p.name
+                    merged[p.name] = p
     result = ParameterSet(name="merged")
     result.parameters = list(merged.values())
     return result

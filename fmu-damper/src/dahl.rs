@@ -153,12 +153,32 @@ pub fn step_exact(p: &DahlParameters, v: f64, u: f64, w0: f64, h: f64) -> DahlSt
 ///
 /// `(1/h) * integral_0^h (1 - exp(-a t)) dt = q(a h)`; `q(0) = 0`, `q(x) -> 1` as `x -> inf`.
 fn one_minus_phi_over_x(x: f64) -> f64 {
-    if x.abs() < 1.0 {
-        // q(x) = (x/2)*(1 - (x/3)*(1 - (x/4)*(1 - ...))); the first omitted term is
-        // below x^20/21! < 2e-20 relative.
+    /// `1/n` for n = 0..=21 (multiplications instead of a chain of divisions: this runs once
+    /// per step of every damper).
+    const INV: [f64; 22] = {
+        let mut t = [0.0; 22];
+        let mut n = 1;
+        while n < 22 {
+            t[n] = 1.0 / n as f64;
+            n += 1;
+        }
+        t
+    };
+    let ax = x.abs();
+    if ax < 1.0 {
+        // q(x) = (x/2)*(1 - (x/3)*(1 - (x/4)*(1 - ...))), truncated after the term of n = top:
+        // the first omitted term is below 2 x^(top-1)/top! relative, < 1e-17 for each range
+        // (|x| < 1/16: top 10; |x| < 1/4: top 14; |x| < 1: top 21).
+        let top = if ax < 0.0625 {
+            10
+        } else if ax < 0.25 {
+            14
+        } else {
+            21
+        };
         let mut acc = 1.0;
-        for n in (3..=21).rev() {
-            acc = 1.0 - x / f64::from(n) * acc;
+        for inv in INV[3..=top].iter().rev() {
+            acc = 1.0 - x * inv * acc;
         }
         0.5 * x * acc
     } else {

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 from . import common
 
-#: FIT to the headline (studies/headline_search, family "free", width 2 s, seed 0)
-FIT_2S = {"k_d": 0.0, "k_wa": 0.0, "k_wb": 0.0, "rho": 0.0}
+#: FIT to the headline (studies/headline_search: family "free", width 2 s, refined; cost 3.35)
+FIT_2S = {"k_d": 449.0119788154664, "k_wa": 42.03249396602654, "k_wb": 61.21909916460736,
+          "rho": 709.6306440113826}
 FIT_WIDTH = 2.0
 
 LABELS = {

@@ -38,6 +38,8 @@ SCALES = {"red_1V_pct": 1.0, "red_2V_pct": 1.0, "dts_1V_s": 0.1, "dts_2V_s": 0.1
 #: bounds of the free search (log-uniform start)
 BOUNDS = {"k_d": (10.0, 5000.0), "k_wa": (1.0, 2000.0), "k_wb": (1.0, 2000.0), "rho": (1.0, 2e4)}
 SCALE_BOUNDS = {"S": (0.1, 100.0), "L": (1e-3, 1.0)}
+#: "near fit": cost below this (every number within about one scale)
+NEAR = 4.0
 #: a winner must give the same numbers at the final step and at half of it, within these
 TOL_STEP = {"red_1V_pct": 0.2, "red_2V_pct": 0.2, "dts_1V_s": 0.03, "dts_2V_s": 0.03}
 
@@ -80,7 +82,7 @@ class Found:
     params: dict            # best candidate (scalars)
     metrics: dict           # its headline numbers (surrogate, report step)
     cost: float
-    elite: dict = field(default_factory=dict)   # parameter ranges of the candidates with cost < 1
+    elite: dict = field(default_factory=dict)   # parameter ranges of the candidates with cost < NEAR
     n_evaluated: int = 0
     extra: dict = field(default_factory=dict)
 
@@ -143,7 +145,7 @@ def search(car, family: str = "free", width=2.0, n: int = 400, iters: int = 6, s
         best_extra = {"S": float(10 ** top[j, 0]), "L": float(10 ** top[j, 1])}
     else:
         best_extra = {}
-    good = Ca < 1.0
+    good = Ca < NEAR
     ranges = {}
     if good.any():
         Pg = to_params(Xa[good])
@@ -154,4 +156,53 @@ def search(car, family: str = "free", width=2.0, n: int = 400, iters: int = 6, s
                  elite=ranges, n_evaluated=int(len(Ca)), extra=best_extra)
 
 
-__all__ = ["search", "headline_metrics", "cost", "scale_family", "Found", "math"]
+def refine(car, p0: dict, width, n: int = 200, iters: int = 8, sd0: float = 0.08,
+           seed: int = 0, h: float = 1e-3, t_end: float = 10.0, d=settling.PRIMARY,
+           log=common.QUIET) -> Found:
+    """Local cross-entropy refinement of a free set around ``p0`` (log10 spread ``sd0``)."""
+    rng = np.random.default_rng(seed)
+    names = list(common.DAHL)
+    x0 = np.log10([p0[k] for k in names])
+    X = x0 + sd0 * rng.standard_normal((n, 4))
+    X[0] = x0
+    allX, allC = [], []
+    for it in range(iters):
+        P = {k: 10 ** X[:, i] for i, k in enumerate(names)}
+        c = cost(headline_metrics(car, P, width, h=h, t_end=t_end, d=d))
+        allX.append(X)
+        allC.append(c)
+        Xa, Ca = np.concatenate(allX), np.concatenate(allC)
+        o = np.argsort(Ca)
+        el = Xa[o[:20]]
+        sd = np.maximum(el.std(axis=0), 0.005)
+        X = el[rng.integers(0, 20, n)] + sd * rng.standard_normal((n, 4))
+        log(f"refine width {width}: round {it + 1}/{iters}, best cost {Ca[o[0]]:.3g}")
+    Xa, Ca = np.concatenate(allX), np.concatenate(allC)
+    top = Xa[np.argsort(Ca)[:30]]
+    P = {k: 10 ** top[:, i] for i, k in enumerate(names)}
+    m = headline_metrics(car, P, width, h=h, t_end=t_end, d=d)
+    m2 = headline_metrics(car, P, width, h=h / 2, t_end=t_end, d=d)
+    conv = np.ones(len(top), dtype=bool)
+    for k, tol in TOL_STEP.items():
+        conv &= np.abs(m[k] - m2[k]) <= tol
+    c = np.where(conv, cost(m), np.inf)
+    j = int(np.argmin(c))
+    best = {k: float(P[k][j]) for k in names}
+    return Found(family="free (refined)", width=width, params=best,
+                 metrics={k: float(v[j]) for k, v in m.items()}, cost=float(c[j]),
+                 n_evaluated=int(len(Ca)))
+
+
+def robustness(car, p: dict, width, rel: float = 0.02, h: float = 1e-3, t_end: float = 10.0,
+               d=settling.PRIMARY) -> dict:
+    """Range of the headline numbers when each parameter alone is changed by ``±rel``."""
+    names = list(common.DAHL)
+    Q = {k: np.full(2 * len(names) + 1, float(p[k])) for k in names}
+    for i, k in enumerate(names):
+        Q[k][1 + 2 * i] *= 1 + rel
+        Q[k][2 + 2 * i] /= 1 + rel
+    m = headline_metrics(car, Q, width, h=h, t_end=t_end, d=d)
+    return {k: (float(np.nanmin(m[k])), float(np.nanmax(m[k]))) for k in PAPER}
+
+
+__all__ = ["search", "refine", "robustness", "headline_metrics", "cost", "scale_family", "Found", "math"]

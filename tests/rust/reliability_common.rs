@@ -10,7 +10,7 @@
 //! * [`Slave`]: one instance with its own recorder, freed on drop;
 //! * [`heap_in_use`], [`rss_bytes`]: memory figures of this process;
 //! * [`SplitMix`], [`Fnv`]: a deterministic generator and a running hash of `f64` bits.
-#![allow(dead_code, clippy::missing_safety_doc)]
+#![allow(dead_code, non_upper_case_globals, clippy::missing_safety_doc)]
 
 use integration_tests::fmi2_export::types::*;
 use integration_tests::raw;

@@ -26,7 +26,7 @@
 //!
 //! Things that are suspicious but not a crash (a non-finite output returned with fmi2OK, see
 //! [`Stats::findings`]) are counted and reported instead of failing.
-#![allow(dead_code)]
+#![allow(dead_code, non_upper_case_globals)]
 
 use super::rcommon::{Lib, Recorder, SplitMix, callbacks};
 use integration_tests::fmi2_export::types::*;
