@@ -37,6 +37,17 @@ previous doStep (``F`` is therefore not re-evaluated with the new ``v_rel``); af
 doSteps the outputs are read and latched.  Rows are recorded after each step (row ``n+1``
 at ``t_{n+1}``), the first row right after initialisation.
 
+Optional input interpolation (``interpolation='ramp'``, Jacobi only; default ``'none'``)
+-----------------------------------------------------------------------------------------
+After steps 1-4 the master also passes first derivatives: ``dv_rel/dt`` from the car
+(``fmi2GetRealOutputDerivatives``, exact: ``a_b - a_w``) to the damper and ``dF/dt`` from the
+damper (exact from eq. (1)-(2), using the ``dv_rel/dt`` just set) to the car
+(``fmi2SetRealInputDerivatives``, order 1).  Both FMUs then integrate the linearly
+extrapolated inputs exactly over the step (``canInterpolateInputs="true"``,
+``maxOutputDerivativeOrder="1"``); the coupling error becomes second order in ``h``.  ``u`` is
+still held.  The default ``'none'`` sets no derivative: the exact zero-order hold above,
+unchanged.  See ``docs/performance.md``.
+
 Results
 -------
 :class:`CosimResult`: ``time`` plus two numpy structured arrays ``car`` and ``damper``
@@ -76,7 +87,8 @@ CAR_FMU = DIST / "quarter_car.fmu"
 
 __all__ = [
     "REPO", "DIST", "DAMPER_FMU", "CAR_FMU", "parameter_defaults", "default_stop_time",
-    "FmuSlave", "LogRecorder", "Progress", "CosimResult", "exchange", "run_master", "cosimulate",
+    "FmuSlave", "LogRecorder", "Progress", "CosimResult", "exchange", "exchange_derivatives",
+    "run_master", "cosimulate",
     "run_single", "simulate_damper", "simulate_car", "comm_grid",
 ]
 
@@ -274,6 +286,17 @@ class FmuSlave:
             return bool(self.fmu.getBoolean([v.valueReference])[0])
         return self.fmu.getString([v.valueReference])[0]
 
+    def set_input_derivatives(self, values: Mapping[str, float], order: int = 1) -> None:
+        """``fmi2SetRealInputDerivatives`` of Real inputs by name (one call, ``order``)."""
+        names = list(values)
+        self.fmu.setRealInputDerivatives([self.variables[n].valueReference for n in names],
+                                         [order] * len(names), [float(values[n]) for n in names])
+
+    def get_output_derivatives(self, names: Sequence[str], order: int = 1) -> list:
+        """``fmi2GetRealOutputDerivatives`` of Real outputs by name (one call, ``order``)."""
+        return self.fmu.getRealOutputDerivatives(
+            [self.variables[n].valueReference for n in names], [order] * len(names))
+
     # -- life cycle -----------------------------------------------------------------------------
     def initialize(self, parameters=None, inputs=None, t0: float = 0.0, t_end=None,
                    tolerance=None) -> None:
@@ -427,8 +450,19 @@ def exchange(damper, car, u_value: float) -> tuple[float, float]:
     return v_rel, F
 
 
+def exchange_derivatives(damper, car) -> tuple[float, float]:
+    """The ``interpolation='ramp'`` addition to :func:`exchange`: ``dv_rel/dt`` car -> damper,
+    then ``dF/dt`` damper -> car (``dF/dt`` depends on the ``dv_rel/dt`` set).  Returns both."""
+    dv = car.get_output_derivatives(("v_rel",))[0]
+    damper.set_input_derivatives({"v_rel": dv})
+    dF = damper.get_output_derivatives(("F",))[0]
+    car.set_input_derivatives({"F_d": dF})
+    return dv, dF
+
+
 def run_master(damper, car, t0: float, t_end: float, h: float, u=0.0,
-               scheme: str = "jacobi", progress=None, label: str = "cosim") -> CosimResult:
+               scheme: str = "jacobi", progress=None, label: str = "cosim",
+               interpolation: str = "none") -> CosimResult:
     """Drive two initialised sub-systems with the fixed-step master described above.
 
     ``damper`` / ``car`` are :class:`FmuSlave` objects or any objects with the same interface
@@ -437,6 +471,11 @@ def run_master(damper, car, t0: float, t_end: float, h: float, u=0.0,
     """
     if scheme not in ("jacobi", "ssp"):
         raise ValueError(f"unknown scheme {scheme!r}")
+    if interpolation not in ("none", "ramp"):
+        raise ValueError(f"unknown interpolation {interpolation!r} (none or ramp)")
+    if interpolation == "ramp" and scheme != "jacobi":
+        raise ValueError("interpolation='ramp' is implemented for scheme='jacobi' only")
+    ramp = interpolation == "ramp"
     u_of_t = _as_function(u)
     grid = comm_grid(t0, t_end, h)
     n_steps = len(grid) - 1
@@ -455,6 +494,8 @@ def run_master(damper, car, t0: float, t_end: float, h: float, u=0.0,
         for n in range(n_steps + 1):
             t = grid[n]
             exchange(damper, car, u_of_t(t))                     # 1.-4.
+            if ramp:
+                exchange_derivatives(damper, car)                # optional: derivatives
             rec_car[n] = car_get(car_cols)                       # 5. record
             rec_damper[n] = damper_get(damper_cols)
             if n == n_steps:
@@ -484,6 +525,8 @@ def run_master(damper, car, t0: float, t_end: float, h: float, u=0.0,
 
     info = {"wall_time": _time.perf_counter() - wall, "n_steps": n_steps,
             "u": u if not callable(u) else getattr(u, "__name__", "callable")}
+    if ramp:
+        info["interpolation"] = interpolation
     return CosimResult(time=grid, car=_structured(grid, car_cols, rec_car),
                        damper=_structured(grid, damper_cols, rec_damper), h=h,
                        scheme=scheme, info=info)
@@ -493,7 +536,8 @@ def cosimulate(u=0.0, h: float = 1e-3, t_end: float | None = None, t0: float = 0
                damper_params: Mapping[str, Any] | None = None,
                car_params: Mapping[str, Any] | None = None,
                damper_fmu=DAMPER_FMU, car_fmu=CAR_FMU, scheme: str = "jacobi",
-               progress=None, label: str | None = None, **slave_kwargs) -> CosimResult:
+               progress=None, label: str | None = None, interpolation: str = "none",
+               **slave_kwargs) -> CosimResult:
     """Load both FMUs, co-simulate them with :func:`run_master`, free them.
 
     Parameters not given in ``damper_params`` / ``car_params`` keep the FMU's own start
@@ -512,7 +556,7 @@ def cosimulate(u=0.0, h: float = 1e-3, t_end: float | None = None, t0: float = 0
                        instance_name="car", **slave_kwargs)
         res = run_master(damper, car, t0, t_end, h, u=u, scheme=scheme, progress=progress,
                          label=label or f"cosim u={u if not callable(u) else 'u(t)'} "
-                                        f"h={h:g}")
+                                        f"h={h:g}", interpolation=interpolation)
     finally:
         for s in (car, damper):
             if s is not None:

@@ -525,7 +525,7 @@ def exp_search(ctx: Ctx) -> Section:
                if fd.family == "scale" else "free")
         el = fd.elite
         spread = ("; ".join(f"{k} {el[k][0]:.3g}..{el[k][1]:.3g}" for k in common.DAHL)
-                  + f" ({el['count']} sets)") if el else "none"
+                  + f" ({el['count']} sets)") if el else "none found"
         rows.append([fam, f"{fd.width}", common.fmt_params(fd.params), f"{fd.cost:.2f}",
                      f"{met[1.0]['red_pct']:.2f} / {met[2.0]['red_pct']:.2f}",
                      f"{f(met[1.0]['dts_s'], '+.2f')} / {f(met[2.0]['dts_s'], '+.2f')}",
@@ -535,7 +535,9 @@ def exp_search(ctx: Ctx) -> Section:
                          "cost": fd.cost, **{f"surrogate_{k}": v for k, v in mm.items()},
                          "fmu_red_1V": met[1.0]["red_pct"], "fmu_red_2V": met[2.0]["red_pct"],
                          "fmu_dts_1V": met[1.0]["dts_s"], "fmu_dts_2V": met[2.0]["dts_s"],
-                         "bench_F_max_0V": sig["F_max_0V_N"], "bench_dF_0_1V": sig["dF_0_1V_N"]})
+                         "bench_F_max_0V": sig["F_max_0V_N"], "bench_dF_0_1V": sig["dF_0_1V_N"],
+                         "near_count": (el or {}).get("count", 0),
+                         **{f"near_{k}": el[k] for k in common.DAHL if el}})
     common.write_csv(ctx.out / "search.csv", csv_rows)
     # surrogate vs FMU on the default set
     t, Z, _ = __import__("paper.surrogate", fromlist=["x"]).simulate_bump(
@@ -544,6 +546,20 @@ def exp_search(ctx: Ctx) -> Section:
     dev = max(float(np.max(np.abs(runs[("default", ctx.width0, u)]["car.z_b"] - Z[:, j])))
               for j, u in enumerate(car.VOLTAGES))
     stored = ""
+    rob_md = ""
+    if _fit_available(ctx):
+        rob = search.robustness(ctx.car, ctx.sets["fit"], params.FIT_WIDTH, h=ctx.h,
+                                t_end=ctx.t_end)
+        ctx.results["fit_robustness"] = rob
+        rob_md = ("Robustness of the labelled FIT: changing one of its four parameters by "
+                  "±2 % (surrogate, 1 ms) moves the headline numbers within: " + "; ".join(
+                      f"{k} {lo:+.2f} .. {hi:+.2f}" for k, (lo, hi) in rob.items())
+                  + f".  Spread: {max(rob[k][1] - rob[k][0] for k in rob if 'red' in k):.2f} "
+                  f"%-points on the peak reductions, "
+                  f"{max(rob[k][1] - rob[k][0] for k in rob if 'dts' in k):.2f} s on the "
+                  "damping-time reductions: the settling time is the last exit from a band, "
+                  "and it moves by about half an oscillation period when a crest crosses the "
+                  "band edge, so any match of the damping-time reductions is fragile.")
     if _fit_available(ctx):
         stored = (f"The labelled FIT of section 5 ({common.fmt_params(ctx.sets['fit'])}) comes from "
                   "the longer search `studies/headline_search/study.py` (400 candidates x 21 "
@@ -567,8 +583,8 @@ def exp_search(ctx: Ctx) -> Section:
         common.md_table(["family", "width [s]", "best set", "cost", "FMU: peak red. 1 / 2 V [%]",
                          "FMU: t_s red. 1 / 2 V [s]", "peak 0 V [cm]", "bench F_max 0 V [N]",
                          "bench dF 0->1 V [N] (paper ~800)",
-                         "range of the sets with cost < 1"], rows), "",
-        stored, "",
+                         f"range of the sets with cost < {search.NEAR:g}"], rows), "",
+        stored, "", rob_md, "",
         *search_findings(csv_rows)]
     return Section("6a. Search on the quarter-car metrics", "\n".join(lines))
 
@@ -589,9 +605,15 @@ def search_findings(rows) -> list[str]:
             "voltage-dependent Coulomb-like force of 800 N per volt against the 625 N the "
             "spring carries at 5 cm locks the suspension, and the body then rides on the "
             "undamped tyre, so sets with such a force cannot give the paper's modest "
-            "reductions (docs/parameters.md).  The last column of the table shows how far "
-            "apart the sets with cost < 1 lie: the four headline numbers do not determine the "
-            "four parameters.  CSV: `search.csv`."]
+            "reductions (docs/parameters.md).  CSV: `search.csv`."]
+    near = [r for r in rows if r.get("near_count")]
+    if near:
+        out.append("")
+        out.append("Near fits (cost < %g) found per search: " % search.NEAR + "; ".join(
+            f"{r['family']} {r['width']} s: {r['near_count']} sets, " + ", ".join(
+                f"{k} {r['near_' + k][0]:.3g}..{r['near_' + k][1]:.3g}" for k in common.DAHL)
+            for r in near) + ".  Where these ranges are wide, the four headline numbers do "
+            "not determine the four parameters.")
     return out
 
 
@@ -661,13 +683,27 @@ def exp_identify(ctx: Ctx) -> Section:
                          "half-width"], rows), "", *details, "",
         "Reproduce: `.venv/bin/python scripts/identify.py fit out/identify_default.csv`; a new "
         "record: `scripts/identify.py synth rec.csv --voltages 0 0.5 1 --noise 5`.", "",
-        "On such a bench every set is identifiable to well below 1 %, so the bench records, "
-        "had they been published, would settle the unit question at once.  What the paper "
-        "does print about its bench is the force change from 0 to 1 V; the three sets give "
-        "(damper FMU, 5 cm / 1 Hz, peak force of the cycle):", "",
+        *identifiability_words(ctx, noise), "",
+        "What the paper does print about its bench is the force change from 0 to 1 V; the "
+        "three sets give (damper FMU, 5 cm / 1 Hz, peak force of the cycle):", "",
         common.md_table(["set", "F_max at 0 V [N]", "F_max(1 V) - F_max(0 V) [N]",
                          "paper: change 0 -> 1 V [N]"], sig_rows)]
     return Section("6b. Parameter identification from bench records", "\n".join(lines))
+
+
+def identifiability_words(ctx, noise) -> list[str]:
+    out = []
+    for s_, res in ctx.results.get("identify", {}).items():
+        hw = max(100 * 1.96 * res["stderr"][k] / abs(res["params"][k]) for k in res["stderr"])
+        err = max(abs(res["params"][k] - ctx.sets[s_][k]) / ctx.sets[s_][k] * 100
+                  for k in common.DAHL)
+        out.append(f"{params.LABELS[s_]}: largest error {err:.2f} %, largest 95 % half-width "
+                   f"{hw:.2f} % (bench force {res['bench']['F_max_0V_N']:.0f} N at 0 V against "
+                   f"{noise:g} N noise)")
+    return ["Identifiability on this bench: " + "; ".join(out) + ".  A few hundred newtons "
+            "against a few newtons of noise pin every parameter to a fraction of a percent, "
+            "so the bench records, had they been published, would settle the unit question "
+            "at once; the tens of newtons of the SI reading are much closer to the noise."]
 
 
 # =============================================================================================
@@ -816,7 +852,8 @@ def to_html(md: str, out: Path) -> str:
                 rows.append(lines[i])
                 i += 1
             i -= 1
-            cells = [[c.strip() for c in r.strip().strip("|").split("|")] for r in rows]
+            cells = [[c.strip().replace("\\|", "|")
+                      for c in re.split(r"(?<!\\)\|", r.strip()[1:-1])] for r in rows]
             t = ["<table>", "<tr>" + "".join(f"<th>{inline(c)}</th>" for c in cells[0]) + "</tr>"]
             for r in cells[2:]:
                 t.append("<tr>" + "".join(f"<td>{inline(c)}</td>" for c in r) + "</tr>")

@@ -30,6 +30,44 @@ pub fn time_per_iter(mut f: impl FnMut(u64), iters: u64, reps: usize) -> Timing 
     Timing { median_ns: v[v.len() / 2], min_ns: v[0], max_ns: v[v.len() - 1], reps: v.len(), iters }
 }
 
+/// Run each closure of `fs` `reps` times round-robin (after one warm-up round), each run
+/// `iters` iterations, so all of them see the same machine load; returns one [`Timing`] per
+/// closure and, per closure, the per-round samples (ns per iteration) for paired ratios.
+pub fn time_interleaved(fs: &mut [&mut dyn FnMut(u64)], iters: u64, reps: usize) -> (Vec<Timing>, Vec<Vec<f64>>) {
+    for f in fs.iter_mut() {
+        f(iters.min(10_000).max(1));
+    }
+    let mut samples = vec![Vec::with_capacity(reps); fs.len()];
+    for _ in 0..reps.max(1) {
+        for (f, s) in fs.iter_mut().zip(samples.iter_mut()) {
+            let t = Instant::now();
+            f(iters);
+            s.push(t.elapsed().as_secs_f64() * 1e9 / iters as f64);
+        }
+    }
+    let timings = samples
+        .iter()
+        .map(|v| {
+            let mut v = v.clone();
+            v.sort_by(f64::total_cmp);
+            Timing { median_ns: v[v.len() / 2], min_ns: v[0], max_ns: v[v.len() - 1], reps: v.len(), iters }
+        })
+        .collect();
+    (timings, samples)
+}
+
+/// Median of the per-round ratios `a[i] / b[i]` (paired: both measured in the same round).
+pub fn paired_ratio(a: &[f64], b: &[f64]) -> f64 {
+    let mut r: Vec<f64> = a.iter().zip(b).map(|(x, y)| x / y).collect();
+    r.sort_by(f64::total_cmp);
+    r[r.len() / 2]
+}
+
+/// 1-minute load average (`/proc/loadavg`), to report how busy the machine was.
+pub fn load_average() -> f64 {
+    std::fs::read_to_string("/proc/loadavg").ok().and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok())).unwrap_or(f64::NAN)
+}
+
 #[repr(C)]
 #[derive(Default)]
 struct Mallinfo2 {

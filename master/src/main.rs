@@ -34,6 +34,8 @@ OPTIONS:
                           of COMP.VAR
   --every K               record every K-th communication point (default 1; the last always)
   --output FILE.csv       where to write the CSV (default: - = stdout)
+  --summary FILE.json     also write the run's summary (steps, wall time of the stepping loop,
+                          simulated seconds per wall second) as JSON
   --quiet                 no summary on stderr
   --verbose               also print the FMUs' info messages
 ";
@@ -55,6 +57,7 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
     let mut record = Record::All;
     let mut every = 1usize;
     let mut output = PathBuf::from("-");
+    let mut summary: Option<PathBuf> = None;
     let (mut quiet, mut verbose) = (false, false);
     let mut i = 1;
     let next = |i: &mut usize, flag: &str| -> Result<String, Error> {
@@ -103,6 +106,7 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
             }
             "--every" => every = next(&mut i, a)?.parse().map_err(|_| err("--every needs a positive integer"))?,
             "--output" | "-o" => output = PathBuf::from(next(&mut i, a)?),
+            "--summary" => summary = Some(PathBuf::from(next(&mut i, a)?)),
             "--quiet" | "-q" => quiet = true,
             "--verbose" | "-v" => verbose = true,
             s if s.starts_with('-') => return Err(err(format!("unknown option {s} (try --help)"))),
@@ -154,8 +158,24 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
     let opts = Options { t0, t_end, h, interpolation, record, every };
     let traj = system.simulate(&opts)?;
     traj.save_csv(&output)?;
+    let sim = t_end - t0;
+    if let Some(p) = &summary {
+        use fmu_master::bench::Json;
+        let j = Json::obj(vec![
+            ("steps", traj.steps.into()),
+            ("h", h.into()),
+            ("t0", t0.into()),
+            ("t_end", t_end.into()),
+            ("interpolation", format!("{interpolation:?}").to_lowercase().as_str().into()),
+            ("components", system.components.len().into()),
+            ("connections", system.links.len().into()),
+            ("rows", traj.rows().into()),
+            ("wall_s", traj.wall.into()),
+            ("sim_per_wall", (sim / traj.wall).into()),
+        ]);
+        std::fs::write(p, j.render() + "\n").map_err(|e| err(format!("cannot write {}: {e}", p.display())))?;
+    }
     if !quiet {
-        let sim = t_end - t0;
         eprintln!(
             "fmu-master: {} steps of {h} s ({:?}), {} components, {} connections: {:.3} s wall for {sim} s simulated = {:.4e} simulated s per wall s; {} rows -> {}",
             traj.steps,

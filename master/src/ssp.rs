@@ -1,7 +1,9 @@
 //! Reading an SSP 1.0 archive (`.ssp`): `SystemStructure.ssd` with its components (FMUs inside
 //! the archive), component-to-component connections, inline parameter values
-//! (`ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet`, names `component.variable`)
-//! and `ssd:DefaultExperiment`. This is what `scripts/make_ssp.py` writes.
+//! (`ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet`: at system level with names
+//! `component.variable`, inside a component with the variable names of that component, an
+//! optional `prefix` prepended) and `ssd:DefaultExperiment`. This is what
+//! `scripts/make_ssp.py` writes.
 
 use crate::system::SystemBuilder;
 use crate::{Error, err};
@@ -30,13 +32,19 @@ impl Ssd {
         r.config_mut().trim_text(true);
         let mut ssd = Ssd::default();
         let mut param: Option<String> = None;
+        // parameter bindings inside a component name its variables without the component
+        let mut component: Option<String> = None;
+        let mut prefix = String::new();
         loop {
             let ev = r.read_event().map_err(|e| err(format!("SystemStructure.ssd: {e}")))?;
             let e = match &ev {
                 Event::Start(e) | Event::Empty(e) => e,
                 Event::End(e) => {
-                    if e.local_name().as_ref() == "Parameter" {
-                        param = None;
+                    match e.local_name().as_ref() {
+                        "Parameter" => param = None,
+                        "Component" => component = None,
+                        "ParameterBinding" => prefix.clear(),
+                        _ => {}
                     }
                     continue;
                 }
@@ -52,7 +60,13 @@ impl Ssd {
             let get = |k: &str| a.get(k).cloned().unwrap_or_default();
             match e.local_name().as_ref() {
                 "System" if ssd.name.is_empty() => ssd.name = get("name"),
-                "Component" => ssd.components.push((get("name"), get("source"))),
+                "Component" => {
+                    ssd.components.push((get("name"), get("source")));
+                    if matches!(ev, Event::Start(_)) {
+                        component = Some(get("name"));
+                    }
+                }
+                "ParameterBinding" => prefix = get("prefix"),
                 "Connection" => {
                     let (se, sc, ee, ec) = (get("startElement"), get("startConnector"), get("endElement"), get("endConnector"));
                     if se.is_empty() || ee.is_empty() {
@@ -60,7 +74,13 @@ impl Ssd {
                     }
                     ssd.connections.push((format!("{se}.{sc}"), format!("{ee}.{ec}")));
                 }
-                "Parameter" => param = Some(get("name")),
+                "Parameter" => {
+                    let name = format!("{prefix}{}", get("name"));
+                    param = Some(match &component {
+                        Some(c) => format!("{c}.{name}"),
+                        None => name,
+                    });
+                }
                 "Real" | "Integer" | "Boolean" => {
                     if let (Some(p), Some(v)) = (&param, a.get("value")) {
                         ssd.parameters.push((p.clone(), v.clone()));

@@ -22,6 +22,11 @@
 //! coupling error `O(h^3)`, i.e. second order.
 //!
 //! An algebraic loop (a cycle of feed-through connections) is rejected.
+//!
+//! Components that are not connected (directly or through others) form independent clusters
+//! (e.g. a fleet of car + damper pairs). Within each communication point the master runs
+//! steps 1-4 cluster by cluster, so an instance's data is touched once per step while it is
+//! in cache; the result is identical to doing each step for all clusters at once.
 
 use crate::fmu::{Fmu, Slave};
 use crate::md::VarType;
@@ -182,6 +187,14 @@ impl SystemBuilder {
         self.fmus.push((name.to_string(), Fmu::load(path)?));
         Ok(self)
     }
+    /// Add an instance called `name` of an already loaded FMU (many instances, one library).
+    pub fn instance(mut self, name: &str, fmu: &Arc<Fmu>) -> Result<Self, Error> {
+        if self.fmus.iter().any(|(n, _)| n == name) {
+            return Err(err(format!("component `{name}` given twice")));
+        }
+        self.fmus.push((name.to_string(), fmu.clone()));
+        Ok(self)
+    }
     /// Connect output `from` (`component.variable`) to input `to`.
     pub fn connect(mut self, from: &str, to: &str) -> Self {
         self.connections.push((from.to_string(), to.to_string()));
@@ -238,7 +251,8 @@ impl SystemBuilder {
             c.slave.enter_initialization_mode()?;
             c.slave.exit_initialization_mode()?;
         }
-        Ok(System { components, links, _keep: self.keep })
+        let clusters = clusters(components.len(), &links);
+        Ok(System { components, links, clusters, _keep: self.keep })
     }
 }
 
@@ -285,7 +299,42 @@ fn order_links(components: &[Component], names: &[(String, String)], links: Vec<
 pub struct System {
     pub components: Vec<Component>,
     pub links: Vec<Link>,
+    /// Independent subsystems: (components, indices into `links` in exchange order).
+    clusters: Vec<(Vec<usize>, Vec<usize>)>,
     _keep: Vec<tempfile::TempDir>,
+}
+
+/// Weakly connected components of the coupling graph, each with its links in `links` order.
+fn clusters(n_components: usize, links: &[Link]) -> Vec<(Vec<usize>, Vec<usize>)> {
+    let mut parent: Vec<usize> = (0..n_components).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for l in links {
+        let (a, b) = (root(&mut parent, l.from), root(&mut parent, l.to));
+        if a != b {
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    let mut out: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+    let mut slot = vec![usize::MAX; n_components];
+    for c in 0..n_components {
+        let r = root(&mut parent, c);
+        if slot[r] == usize::MAX {
+            slot[r] = out.len();
+            out.push((Vec::new(), Vec::new()));
+        }
+        out[slot[r]].0.push(c);
+    }
+    for (i, l) in links.iter().enumerate() {
+        let r = root(&mut parent, l.from);
+        out[slot[r]].1.push(i);
+    }
+    out
 }
 
 struct RecordGroup {
@@ -354,36 +403,54 @@ impl System {
         let ramp = o.interpolation == Interpolation::Ramp;
         let mut value = [0.0f64];
         let order = [1i32];
+        // record groups per cluster
+        let cluster_of: Vec<usize> = {
+            let mut v = vec![0; self.components.len()];
+            for (k, (comps, _)) in self.clusters.iter().enumerate() {
+                for &c in comps {
+                    v[c] = k;
+                }
+            }
+            v
+        };
         let wall = Instant::now();
         for n in 0..=n_steps {
             let t = if n == n_steps { o.t_end } else { o.t0 + n as f64 * o.h };
-            for l in &self.links {
-                self.components[l.from].slave.get_real(&[l.from_vr], &mut value).map_err(|e| at(e, t))?;
-                self.components[l.to].slave.set_real(&[l.to_vr], &value).map_err(|e| at(e, t))?;
-            }
-            if ramp {
-                for l in self.links.iter().filter(|l| l.ramp_capable) {
-                    self.components[l.from].slave.get_real_output_derivatives(&[l.from_vr], &order, &mut value).map_err(|e| at(e, t))?;
-                    self.components[l.to].slave.set_real_input_derivatives(&[l.to_vr], &order, &value).map_err(|e| at(e, t))?;
-                }
-            }
-            if recording && (n % every == 0 || n == n_steps) {
-                let start = data.len();
-                data.resize(start + width, 0.0);
-                data[start] = t;
-                for g in &mut groups {
-                    self.components[g.comp].slave.get_real(&g.vrs, &mut g.buf).map_err(|e| at(e, t))?;
-                    for (&c, &x) in g.cols.iter().zip(&g.buf) {
-                        data[start + c] = x;
-                    }
-                }
-            }
-            if n == n_steps {
-                break;
+            let record_now = recording && (n % every == 0 || n == n_steps);
+            let row = data.len();
+            if record_now {
+                data.resize(row + width, 0.0);
+                data[row] = t;
             }
             let h = if exact || n + 1 < n_steps { o.h } else { o.t_end - t };
-            for c in &self.components {
-                c.slave.do_step(t, h).map_err(|e| at(e, t))?;
+            for (k, (comps, links)) in self.clusters.iter().enumerate() {
+                for &li in links {
+                    let l = &self.links[li];
+                    self.components[l.from].slave.get_real(&[l.from_vr], &mut value).map_err(|e| at(e, t))?;
+                    self.components[l.to].slave.set_real(&[l.to_vr], &value).map_err(|e| at(e, t))?;
+                }
+                if ramp {
+                    for &li in links {
+                        let l = &self.links[li];
+                        if l.ramp_capable {
+                            self.components[l.from].slave.get_real_output_derivatives(&[l.from_vr], &order, &mut value).map_err(|e| at(e, t))?;
+                            self.components[l.to].slave.set_real_input_derivatives(&[l.to_vr], &order, &value).map_err(|e| at(e, t))?;
+                        }
+                    }
+                }
+                if record_now {
+                    for g in groups.iter_mut().filter(|g| cluster_of[g.comp] == k) {
+                        self.components[g.comp].slave.get_real(&g.vrs, &mut g.buf).map_err(|e| at(e, t))?;
+                        for (&c, &x) in g.cols.iter().zip(&g.buf) {
+                            data[row + c] = x;
+                        }
+                    }
+                }
+                if n < n_steps {
+                    for &c in comps {
+                        self.components[c].slave.do_step(t, h).map_err(|e| at(e, t))?;
+                    }
+                }
             }
         }
         let wall = wall.elapsed().as_secs_f64();

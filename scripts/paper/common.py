@@ -111,9 +111,13 @@ def write_columns(path: Path, columns: Mapping[str, Iterable[float]]) -> Path:
 
 
 def md_table(header: Sequence[str], rows: Iterable[Sequence]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    """A markdown table; a ``|`` inside a cell is escaped as ``\\|``."""
+    def cell(c):
+        return str(c).replace("\\|", "|").replace("|", "\\|")
+
+    lines = ["| " + " | ".join(cell(c) for c in header) + " |", "|" + "---|" * len(header)]
     for r in rows:
-        lines.append("| " + " | ".join(str(c) for c in r) + " |")
+        lines.append("| " + " | ".join(cell(c) for c in r) + " |")
     return "\n".join(lines)
 
 

@@ -14,6 +14,8 @@
 //!   (copy it into `tests/fuzz-corpus/` once fixed). The sequence being run is always in
 //!   `$CARGO_TARGET_TMPDIR/fuzz-current-<fmu>.json`, so a crash of the process can be replayed.
 //!   `FUZZ_UPDATE_CORPUS=1` saves every sequence that reached a new outcome into the corpus.
+//!   Findings (suspicious answers that are not crashes, see `Stats::findings`) are printed;
+//!   `FUZZ_STRICT=1` makes them failures.
 //!
 //! Longer run (see docs/reliability.md):
 //! `FUZZ_CASES=100000 FUZZ_SEED=$RANDOM cargo test --release -p integration-tests --test reliability_fuzz -- --nocapture`
@@ -94,9 +96,14 @@ fn seed_bytes(seed: u64) -> [u8; 32] {
     out
 }
 
+/// Print the findings (suspicious answers that are not crashes); with `FUZZ_STRICT=1` they fail
+/// the test.
 fn report_findings(stats: &Stats) {
     for (kind, (n, examples)) in &stats.findings {
-        figure(&format!("finding (not a failure): {kind}: {n} times, e.g. {}", examples.join("; ")));
+        figure(&format!("finding (not a failure unless FUZZ_STRICT=1): {kind}: {n} times, e.g. {}", examples.join("; ")));
+    }
+    if std::env::var_os("FUZZ_STRICT").is_some_and(|v| v != "0") {
+        assert!(stats.findings.is_empty(), "FUZZ_STRICT=1 and the fuzzer reported findings: {:?}", stats.findings);
     }
 }
 

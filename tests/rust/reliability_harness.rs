@@ -1524,6 +1524,12 @@ impl<'a> Harness<'a> {
                     format!("fmi2DoStep({current:e}, {h:e}) -> fmi2OK, time = {end}"),
                 );
             }
+            if current < time - slack(current, time) || !time.is_finite() {
+                self.stats.finding(
+                    "fmi2DoStep accepted a communication point away from the FMU's time",
+                    format!("FMU at t = {time:e}, fmi2DoStep({current:e}, {h:e}) -> fmi2OK"),
+                );
+            }
             self.slots[s].time = end;
             // The FMU's time is exactly current + h.
             let mut t = f64::NAN;
@@ -1788,7 +1794,16 @@ impl<'a> Harness<'a> {
         }
         let (slot_val, own) = self.resolve_into(s, into);
         let slot_ok = matches!(slot_val, Some(p) if p.is_null()) || own.is_some();
-        let want = if valid.is_some() && slot_ok { Want::Ok } else { Want::Reject };
+        // A state taken at a non-finite time (see the fmi2DoStep finding) is refused by the
+        // FMU's content check: tolerated here, and reported.
+        let odd_time = valid.is_some_and(|sn| !sn.time.is_finite());
+        let want = if odd_time && slot_ok {
+            Want::Any
+        } else if valid.is_some() && slot_ok {
+            Want::Ok
+        } else {
+            Want::Reject
+        };
         let mut v = slot_val.unwrap_or(null_mut());
         let before = v;
         let pv: *mut fmi2FMUstate = if slot_val.is_none() { null_mut() } else { &mut v };
@@ -1796,6 +1811,12 @@ impl<'a> Harness<'a> {
         let n = bytes.len();
         let api = self.api();
         let out = self.checked(s, "fmi2DeSerializeFMUstate", want, true, |c| unsafe { (api.fmi2DeSerializeFMUstate)(c, bp, n, pv) })?;
+        if odd_time && out == Out::Rejected {
+            self.stats.finding(
+                "fmi2DeSerializeFMUstate rejects a state this FMU serialized (its time is not finite)",
+                format!("state at t = {}", valid.unwrap().time),
+            );
+        }
         match out {
             Out::Ok(_) => {
                 let snap = valid.unwrap();
