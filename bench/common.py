@@ -83,7 +83,8 @@ def at(ref: dict, time_: np.ndarray, key: str = "z_b") -> np.ndarray:
 
 
 def rust_master(u: float, h: float, interpolation: str = "zoh", record: str = "car.z_b,damper.F",
-                workdir: Path | None = None) -> tuple[dict, dict]:
+                workdir: Path | None = None, damper_fmu: Path | None = None,
+                extra_params: list[str] = (), env: dict | None = None) -> tuple[dict, dict]:
     """``fmu-master simulate`` of the bump scenario; returns (columns, summary)."""
     if not MASTER.is_file():
         raise FileNotFoundError(f"{MASTER} not built (cargo build --release -p fmu-master)")
@@ -92,12 +93,14 @@ def rust_master(u: float, h: float, interpolation: str = "zoh", record: str = "c
     tag = f"u{u:g}_h{h:g}_{interpolation}"
     csv, summary = workdir / f"master_{tag}.csv", workdir / f"master_{tag}.json"
     cmd = [str(MASTER), "simulate", "--fmu", f"car={cosim.CAR_FMU}", "--fmu",
-           f"damper={cosim.DAMPER_FMU}", "--connect", "car.v_rel=damper.v_rel", "--connect",
+           f"damper={damper_fmu or cosim.DAMPER_FMU}", "--connect", "car.v_rel=damper.v_rel", "--connect",
            "damper.F=car.F_d", "--param", "car.road=1", "--param", f"damper.u={u!r}",
            "--stop", repr(t_end()), "--step", repr(h), "--interpolation", interpolation,
            "--record", record, "--output", str(csv), "--summary", str(summary), "--quiet"]
+    for p in extra_params:
+        cmd += ["--param", p]
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True)
+    subprocess.run(cmd, check=True, env=env)
     process_wall = time.perf_counter() - t0
     data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
     names = csv.read_text().split("\n", 1)[0].split(",")

@@ -900,8 +900,7 @@ def main(argv=None) -> int:
     ap.add_argument("--list", action="store_true", help="list the experiments and exit")
     args = ap.parse_args(argv)
     if args.list:
-        for line in __doc__.split("Experiments")[1].split("\n\n")[0].split("\n")[1:]:
-            print(line)
+        print(__doc__.split("Experiments")[1].split("\n\n")[1])
         return 0
     names = args.experiments or ["all"]
     bad = [n for n in names if n not in EXPERIMENTS + ("all",)]

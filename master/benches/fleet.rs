@@ -10,6 +10,7 @@
 //!
 //! All pairs are one `System` (2N components, 2N connections) stepped together by the master;
 //! the coil voltage differs per pair (0..2 V) so the dampers do not all compute the same.
+//! Times are the thread CPU time of the stepping loop (median of `reps` runs).
 
 use fmu_master::bench::{Json, dist, emit, heap_in_use, load_average, quick, rss_bytes};
 use fmu_master::fmu::Fmu;
@@ -29,9 +30,10 @@ fn fleet(car: &Arc<Fmu>, damper: &Arc<Fmu>, n: usize, t_end: f64) -> System {
     b.build(0.0, Some(t_end)).unwrap()
 }
 
+/// Thread CPU time of the stepping loop [s].
 fn run(sys: &mut System, t_end: f64) -> f64 {
     let o = Options { t0: 0.0, t_end, h: 1e-3, interpolation: Interpolation::Zoh, record: Record::None, every: 1 };
-    sys.simulate(&o).unwrap().wall
+    sys.simulate(&o).unwrap().cpu
 }
 
 fn main() {
@@ -83,8 +85,8 @@ fn main() {
         walls.sort_by(f64::total_cmp);
         let (med, best) = (walls[walls.len() / 2], walls[0]);
         let per_pair_step = med / (n as f64 * t1 / 1e-3) * 1e9;
-        eprintln!("N = {n:5} pairs, T = {t1} s: {:.1} ms wall (best {:.1}), {per_pair_step:.0} ns per pair-step", med * 1e3, best * 1e3);
-        by_n.push(Json::obj(vec![("pairs", n.into()), ("t_end", t1.into()), ("wall_median_s", med.into()), ("wall_best_s", best.into()), ("ns_per_pair_step", per_pair_step.into())]));
+        eprintln!("N = {n:5} pairs, T = {t1} s: {:.1} ms CPU (best {:.1}), {per_pair_step:.0} ns per pair-step", med * 1e3, best * 1e3);
+        by_n.push(Json::obj(vec![("pairs", n.into()), ("t_end", t1.into()), ("cpu_median_s", med.into()), ("cpu_best_s", best.into()), ("ns_per_pair_step", per_pair_step.into())]));
     }
 
     // --- cost vs simulated time (N = 1000) -------------------------------------------------
@@ -95,8 +97,8 @@ fn main() {
         walls.sort_by(f64::total_cmp);
         let med = walls[walls.len() / 2];
         let per_pair_step = med / (n as f64 * t / 1e-3) * 1e9;
-        eprintln!("N = {n} pairs, T = {t} s: {:.1} ms wall, {per_pair_step:.0} ns per pair-step", med * 1e3);
-        by_t.push(Json::obj(vec![("pairs", n.into()), ("t_end", t.into()), ("wall_median_s", med.into()), ("wall_best_s", walls[0].into()), ("ns_per_pair_step", per_pair_step.into())]));
+        eprintln!("N = {n} pairs, T = {t} s: {:.1} ms CPU, {per_pair_step:.0} ns per pair-step", med * 1e3);
+        by_t.push(Json::obj(vec![("pairs", n.into()), ("t_end", t.into()), ("cpu_median_s", med.into()), ("cpu_best_s", walls[0].into()), ("ns_per_pair_step", per_pair_step.into())]));
     }
     emit(&Json::obj(vec![
         ("memory", Json::Arr(mem)),

@@ -11,7 +11,7 @@ use std::f64::consts::TAU;
 use std::hint::black_box;
 
 fn main() {
-    let (iters, reps) = if quick() { (20_000, 5) } else { (100_000, 41) };
+    let (iters, reps) = if quick() { (2_000, 21) } else { (4_000, 301) };
     let inputs: Vec<f64> = (0..N_IN).map(|i| 200.0 * (TAU * i as f64 * H).sin()).collect();
     let rates: Vec<f64> = (0..N_IN).map(|i| 200.0 * TAU * (TAU * i as f64 * H).cos()).collect();
     let mut m = model_with_start_values::<QuarterCar>();
@@ -39,5 +39,7 @@ fn main() {
         }
     };
     let (_fmu, s) = instance("quarter_car.fmu", &[]);
-    emit(&run("quarter_car", &mut native, &mut native_ramp, &s, "F_d", "v_rel", &inputs, &rates, iters, reps));
+    use quarter_car::fmi2_functions as x;
+    let linked = linked_instance(quarter_car::fmu_guid().unwrap(), x::fmi2Instantiate, x::fmi2SetupExperiment, x::fmi2EnterInitializationMode, x::fmi2ExitInitializationMode, x::fmi2SetReal, x::fmi2GetReal, x::fmi2DoStep, &[]);
+    emit(&run("quarter_car", &mut native, &mut native_ramp, &linked, &s, "F_d", "v_rel", &inputs, &rates, iters, reps));
 }

@@ -11,7 +11,7 @@ use std::f64::consts::TAU;
 use std::hint::black_box;
 
 fn main() {
-    let (iters, reps) = if quick() { (20_000, 5) } else { (100_000, 41) };
+    let (iters, reps) = if quick() { (2_000, 21) } else { (4_000, 301) };
     let inputs: Vec<f64> = (0..N_IN).map(|i| 0.1 * (TAU * i as f64 * H).sin()).collect();
     let rates: Vec<f64> = (0..N_IN).map(|i| 0.1 * TAU * (TAU * i as f64 * H).cos()).collect();
     let mut m = model_with_start_values::<MrDamper>();
@@ -39,5 +39,7 @@ fn main() {
         }
     };
     let (_fmu, s) = instance("mr_damper.fmu", &[("u", "1")]);
-    emit(&run("mr_damper", &mut native, &mut native_ramp, &s, "v_rel", "F", &inputs, &rates, iters, reps));
+    use mr_damper::fmi2_functions as x;
+    let linked = linked_instance(mr_damper::fmu_guid().unwrap(), x::fmi2Instantiate, x::fmi2SetupExperiment, x::fmi2EnterInitializationMode, x::fmi2ExitInitializationMode, x::fmi2SetReal, x::fmi2GetReal, x::fmi2DoStep, &[(vr(&s, "u"), 1.0)]);
+    emit(&run("mr_damper", &mut native, &mut native_ramp, &linked, &s, "v_rel", "F", &inputs, &rates, iters, reps));
 }

@@ -3,9 +3,10 @@
 //! zero-order hold and ramp, recording every output each step or nothing.
 //! `cargo bench -p fmu-master --bench throughput [-- --out FILE] [--quick]`.
 //!
-//! Wall time = the stepping loop of `System::simulate` (exchange, record, doStep); loading and
-//! instantiation are excluded. Each configuration runs `reps` times on fresh instances
-//! (round-robin over configurations), median and best reported.
+//! Time = the stepping loop of `System::simulate` (exchange, record, doStep), as thread CPU
+//! time (what the loop costs; on a busy machine wall time also counts waiting for the CPU) and
+//! as wall time; loading and instantiation are excluded. Each configuration runs `reps` times
+//! on fresh instances (round-robin over configurations), median and best reported.
 
 use fmu_master::bench::{Json, dist, emit, load_average, quick};
 use fmu_master::fmu::Fmu;
@@ -22,7 +23,7 @@ fn main() {
     for h in [1e-3, 1e-4] {
         for interp in [Interpolation::Zoh, Interpolation::Ramp] {
             for rec in ["none", "all"] {
-                configs.push((h, interp, rec, Vec::<f64>::new()));
+                configs.push((h, interp, rec, Vec::<(f64, f64)>::new()));
             }
         }
     }
@@ -33,18 +34,22 @@ fn main() {
             let record = if *rec == "all" { Record::All } else { Record::None };
             let o = Options { t0: 0.0, t_end, h: *h, interpolation: *interp, record, every: 1 };
             let tr = sys.simulate(&o).expect("simulate");
-            walls.push(tr.wall);
+            walls.push((tr.cpu, tr.wall));
         }
     }
     let mut rows = Vec::new();
-    for (h, interp, rec, mut walls) in configs {
-        walls.sort_by(f64::total_cmp);
-        let (med, best) = (walls[walls.len() / 2], walls[0]);
+    for (h, interp, rec, runs) in configs {
+        let mut cpu: Vec<f64> = runs.iter().map(|r| r.0).collect();
+        let mut wall: Vec<f64> = runs.iter().map(|r| r.1).collect();
+        cpu.sort_by(f64::total_cmp);
+        wall.sort_by(f64::total_cmp);
+        let (med, best, wmed) = (cpu[cpu.len() / 2], cpu[0], wall[wall.len() / 2]);
         let steps = (t_end / h).round();
         eprintln!(
-            "h = {h:e} s, {interp:?}, record {rec}: {:.2} ms wall (best {:.2}), {:.0} ns/step, {:.3e} simulated s per wall s (best {:.3e})",
+            "h = {h:e} s, {interp:?}, record {rec}: {:.2} ms CPU (best {:.2}; wall {:.2}), {:.0} ns/step, {:.3e} simulated s per CPU s (best {:.3e})",
             med * 1e3,
             best * 1e3,
+            wmed * 1e3,
             med / steps * 1e9,
             t_end / med,
             t_end / best
@@ -54,11 +59,13 @@ fn main() {
             ("interpolation", format!("{interp:?}").to_lowercase().as_str().into()),
             ("record", rec.into()),
             ("steps", steps.into()),
-            ("wall_median_s", med.into()),
-            ("wall_best_s", best.into()),
+            ("cpu_median_s", med.into()),
+            ("cpu_best_s", best.into()),
+            ("wall_median_s", wmed.into()),
             ("ns_per_step_median", (med / steps * 1e9).into()),
-            ("sim_per_wall_median", (t_end / med).into()),
-            ("sim_per_wall_best", (t_end / best).into()),
+            ("sim_per_cpu_median", (t_end / med).into()),
+            ("sim_per_cpu_best", (t_end / best).into()),
+            ("sim_per_wall_median", (t_end / wmed).into()),
         ]));
     }
     emit(&Json::obj(vec![("t_end", t_end.into()), ("reps", reps.into()), ("load_average", Json::Arr(vec![load0.into(), load_average().into()])), ("rows", Json::Arr(rows))]));

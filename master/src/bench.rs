@@ -4,7 +4,6 @@
 //! Nothing here asserts on time: the numbers are reported, never tested.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Nanoseconds per iteration over `reps` repetitions of `iters` iterations each.
 #[derive(Clone, Debug)]
@@ -21,18 +20,39 @@ pub fn time_per_iter(mut f: impl FnMut(u64), iters: u64, reps: usize) -> Timing 
     f(iters.min(10_000).max(1));
     let mut v: Vec<f64> = (0..reps.max(1))
         .map(|_| {
-            let t = Instant::now();
+            let t = thread_cpu_s();
             f(iters);
-            t.elapsed().as_secs_f64() * 1e9 / iters as f64
+            (thread_cpu_s() - t) * 1e9 / iters as f64
         })
         .collect();
     v.sort_by(f64::total_cmp);
     Timing { median_ns: v[v.len() / 2], min_ns: v[0], max_ns: v[v.len() - 1], reps: v.len(), iters }
 }
 
+#[repr(C)]
+struct Timespec {
+    tv_sec: i64,
+    tv_nsec: i64,
+}
+unsafe extern "C" {
+    fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+}
+const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+
+/// CPU time consumed by the calling thread [s] (`CLOCK_THREAD_CPUTIME_ID`): unlike wall time
+/// it does not count the time the thread waits while other processes run on a busy machine.
+pub fn thread_cpu_s() -> f64 {
+    let mut ts = Timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: valid pointer; the clock id is Linux's CLOCK_THREAD_CPUTIME_ID.
+    unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
 /// Run each closure of `fs` `reps` times round-robin (after one warm-up round), each run
 /// `iters` iterations, so all of them see the same machine load; returns one [`Timing`] per
-/// closure and, per closure, the per-round samples (ns per iteration) for paired ratios.
+/// closure and, per closure, the per-round samples (thread CPU ns per iteration) for paired
+/// ratios. Keep rounds short (well under a scheduler slice) and take the minimum or the
+/// median on a busy machine.
 pub fn time_interleaved(fs: &mut [&mut dyn FnMut(u64)], iters: u64, reps: usize) -> (Vec<Timing>, Vec<Vec<f64>>) {
     for f in fs.iter_mut() {
         f(iters.min(10_000).max(1));
@@ -40,9 +60,9 @@ pub fn time_interleaved(fs: &mut [&mut dyn FnMut(u64)], iters: u64, reps: usize)
     let mut samples = vec![Vec::with_capacity(reps); fs.len()];
     for _ in 0..reps.max(1) {
         for (f, s) in fs.iter_mut().zip(samples.iter_mut()) {
-            let t = Instant::now();
+            let t = thread_cpu_s();
             f(iters);
-            s.push(t.elapsed().as_secs_f64() * 1e9 / iters as f64);
+            s.push((thread_cpu_s() - t) * 1e9 / iters as f64);
         }
     }
     let timings = samples

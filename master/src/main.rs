@@ -171,6 +171,7 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
             ("connections", system.links.len().into()),
             ("rows", traj.rows().into()),
             ("wall_s", traj.wall.into()),
+            ("cpu_s", traj.cpu.into()),
             ("sim_per_wall", (sim / traj.wall).into()),
         ]);
         std::fs::write(p, j.render() + "\n").map_err(|e| err(format!("cannot write {}: {e}", p.display())))?;

@@ -105,6 +105,8 @@ pub struct Trajectory {
     pub steps: usize,
     /// Wall time of the stepping loop (exchange, record, doStep) [s].
     pub wall: f64,
+    /// CPU time of this thread in the stepping loop [s] (excludes waiting on a busy machine).
+    pub cpu: f64,
 }
 
 impl Trajectory {
@@ -414,6 +416,7 @@ impl System {
             v
         };
         let wall = Instant::now();
+        let cpu = crate::bench::thread_cpu_s();
         for n in 0..=n_steps {
             let t = if n == n_steps { o.t_end } else { o.t0 + n as f64 * o.h };
             let record_now = recording && (n % every == 0 || n == n_steps);
@@ -454,7 +457,8 @@ impl System {
             }
         }
         let wall = wall.elapsed().as_secs_f64();
-        Ok(Trajectory { columns, data, steps: n_steps, wall })
+        let cpu = crate::bench::thread_cpu_s() - cpu;
+        Ok(Trajectory { columns, data, steps: n_steps, wall, cpu })
     }
 }
 

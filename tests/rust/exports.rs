@@ -119,7 +119,9 @@ fn check_layout(name: &str) {
             s if s == so_entry => has_so = true,
             "binaries/" | "binaries/linux64/" => {}
             s if s.starts_with("documentation/") => {}
-            other => panic!("{name}: unexpected archive entry `{other}` (layout: modelDescription.xml, {so_entry}, documentation/)"),
+            // FMI 2.0: the icon tools show is model.png at the archive root.
+            "model.png" => {}
+            other => panic!("{name}: unexpected archive entry `{other}` (layout: modelDescription.xml, model.png, {so_entry}, documentation/)"),
         }
     }
     assert!(has_md, "{name}: no modelDescription.xml at the archive root; entries: {:?}", ex.entries);
