@@ -178,7 +178,7 @@ def exp_claims(ctx: Ctx) -> Section:
     fit_c = []
     if _fit_available(ctx):
         _, met_fit = ctx.car_eval("fit", params.FIT_WIDTH)
-        fit_c = claims.car_checks(met_fit, "FIT set")
+        fit_c = claims.car_checks(met_fit, "FIT set", " (FIT)")
     rows = [c.row() for c in checks]
     lines = ["Each claim of the paper that the issue lists, and a few more from the figure "
              "texts, computed from the FMU runs of section 1 (default parameters) and section "
@@ -526,7 +526,9 @@ def exp_search(ctx: Ctx) -> Section:
         el = fd.elite
         spread = ("; ".join(f"{k} {el[k][0]:.3g}..{el[k][1]:.3g}" for k in common.DAHL)
                   + f" ({el['count']} sets)") if el else "none found"
-        rows.append([fam, f"{fd.width}", common.fmt_params(fd.params), f"{fd.cost:.2f}",
+        cost_s = (f"{fd.cost:.2f}" if math.isfinite(fd.cost)
+                  else "rejected: every top candidate step-sensitive (best shown)")
+        rows.append([fam, f"{fd.width}", common.fmt_params(fd.params), cost_s,
                      f"{met[1.0]['red_pct']:.2f} / {met[2.0]['red_pct']:.2f}",
                      f"{f(met[1.0]['dts_s'], '+.2f')} / {f(met[2.0]['dts_s'], '+.2f')}",
                      f"{met[0.0]['peak_m'] * 100:.2f}",
@@ -600,6 +602,19 @@ def search_findings(rows) -> list[str]:
         out.append(f"- {r['family']}, width {r['width']} s: cost {r['cost']:.2f}; with the FMUs "
                    f"{'all four numbers within 1 %-point / 0.1 s of the paper' if within else 'not all four numbers within 1 %-point / 0.1 s of the paper'}"
                    f"; bench change 0 -> 1 V {r['bench_dF_0_1V']:.0f} N (paper ~800 N).")
+    kwb = [r["k_wb"] for r in rows if math.isfinite(r["cost"])]
+    kwb += [v for r in rows if r.get("near_count") for v in r["near_k_wb"]]
+    others = {k: [r[k] for r in rows if math.isfinite(r["cost"])] +
+              [v for r in rows if r.get("near_count") for v in r[f"near_{k}"]]
+              for k in ("k_d", "k_wa", "rho")}
+    if kwb:
+        out += ["", f"Across the accepted winners and near fits k_wb stays within "
+                f"{min(kwb):.3g}-{max(kwb):.3g} N/V, while k_d spans "
+                f"{min(others['k_d']):.3g}-{max(others['k_d']):.3g} N.s/m, k_wa "
+                f"{min(others['k_wa']):.3g}-{max(others['k_wa']):.3g} N and rho "
+                f"{min(others['rho']):.3g}-{max(others['rho']):.3g} 1/m: the headline fixes "
+                "the force per volt (roughly what a 6 % / 11 % peak reduction needs) and "
+                "little else."]
     dmax = max(r["bench_dF_0_1V"] for r in rows)
     out += ["", f"No winner comes near the bench's ~800 N per volt (largest: {dmax:.0f} N).  A "
             "voltage-dependent Coulomb-like force of 800 N per volt against the 625 N the "

@@ -190,6 +190,10 @@ fn balancing(p: &CarParameters) -> [f64; AUG] {
 ///   the approximant never forms overflowing powers.
 ///
 /// Non-finite `A h` (a zero mass, an infinite step) gives NaN instead of a panic or a hang.
+// Cold and never inlined: otherwise LLVM speculates the (pure) log2 calls of `balancing` into
+// the cache-hit path of every step.
+#[cold]
+#[inline(never)]
 fn transition(p: &CarParameters, h: f64, omega: f64) -> Transition {
     type Square = SMatrix<f64, AUG, AUG>;
     let d = balancing(p);
@@ -233,6 +237,8 @@ fn transition(p: &CarParameters, h: f64, omega: f64) -> Transition {
 ///
 /// Same method as [`transition`]: balanced (the rate states in units of `F scale * omega_s`
 /// and `1` m/s), Taylor series for `|M|_1 <= 1/2`, else scaling-and-squaring Pade.
+#[cold]
+#[inline(never)]
 fn ramp_transition(p: &CarParameters, h: f64, omega: f64) -> RampTransition {
     const N: usize = AUG + 2;
     type Square = SMatrix<f64, N, N>;
@@ -368,8 +374,9 @@ impl Propagator {
         self.cache.len()
     }
 
-    /// The transition for `(h, omega)`, from the cache or freshly computed.
-    fn transition(&mut self, p: &CarParameters, h: f64, omega: f64) -> Transition {
+    /// Index in the cache of the transition for `(h, omega)`, computed on a miss. (An index,
+    /// not a copy: the 4x8 matrix is read in place on every step.)
+    fn transition(&mut self, p: &CarParameters, h: f64, omega: f64) -> usize {
         if self.params != Some(*p) {
             self.cache.clear();
             self.next_slot = 0;
@@ -379,12 +386,12 @@ impl Propagator {
         }
         let omega = if omega == 0.0 { 0.0 } else { omega }; // one key for 0.0 and -0.0
         let (h_bits, omega_bits) = (h.to_bits(), omega.to_bits());
-        if let Some(entry) = self
+        if let Some(i) = self
             .cache
             .iter()
-            .find(|e| e.h_bits == h_bits && e.omega_bits == omega_bits)
+            .position(|e| e.h_bits == h_bits && e.omega_bits == omega_bits)
         {
-            return entry.phi;
+            return i;
         }
         let phi = transition(p, h, omega);
         let entry = CacheEntry {
@@ -394,11 +401,13 @@ impl Propagator {
         };
         if self.cache.len() < CACHE_SIZE {
             self.cache.push(entry);
+            self.cache.len() - 1
         } else {
-            self.cache[self.next_slot] = entry;
+            let i = self.next_slot;
+            self.cache[i] = entry;
             self.next_slot = (self.next_slot + 1) % CACHE_SIZE;
+            i
         }
-        phi
     }
 
     /// Advance `x` exactly by `h` with `F_d = f_d` constant and the road given by `segment`
@@ -422,9 +431,9 @@ impl Propagator {
                 (omega, 0.0, amplitude * sin, amplitude * cos)
             }
         };
-        let phi = self.transition(p, h, omega);
+        let i = self.transition(p, h, omega);
         let y = SVector::<f64, AUG>::from([x[0], x[1], x[2], x[3], f_d, z_c, q1, q2]);
-        let dx = phi * y;
+        let dx = &self.cache[i].phi * y;
         [x[0] + dx[0], x[1] + dx[1], x[2] + dx[2], x[3] + dx[3]]
     }
 

@@ -110,8 +110,9 @@ def plot_bump(sets: Mapping[str, tuple], car: Mapping, path, title: str,
         for i, (u, r) in enumerate(runs.items()):
             mm = met[u]
             ax.plot(r["time"], r["car.z_b"] * 100, color=colors[i], lw=1.3,
-                    label=f"u = {u:g} V: peak {mm['peak_m'] * 100:.2f} cm, "
-                          f"t_s {common.f(mm['t_s'])} s")
+                    label=f"u = {u:g} V: peak {mm['peak_m'] * 100:.2f} cm, t_s "
+                          + (f"{mm['t_s']:.2f} s" if math.isfinite(mm["t_s"])
+                             else "n.s. (not settled)"))
         ax.set_xlabel("time t [s]")
         ax.set_ylabel("body displacement z_b [cm]")
         ax.set_title(label)
@@ -132,7 +133,10 @@ def plot_bump(sets: Mapping[str, tuple], car: Mapping, path, title: str,
             changes = np.nonzero(np.diff(zr))[0]
             t_last = first["time"][changes[-1] + 1] if changes.size else float(car["bump_start"])
             az.set_xlim(max(0.0, t_last - 0.2), r["time"][-1])
-            az.set_ylim(-1.0, 1.0)
+            late = max(float(np.max(np.abs(rr["car.z_b"][rr["time"] > t_last + 1.0]))) * 100
+                       for rr in runs.values())
+            lim = min(6.0, max(1.0, 1.1 * late))
+            az.set_ylim(-lim, lim)
             az.set_xlabel("time t [s]")
             az.set_ylabel("z_b [cm] (zoom)")
             az.set_title(f"tail: bands {d.label()}; dotted = settling")

@@ -226,14 +226,14 @@ def zero_volt_linear(runs: Runs) -> Check:
                  "of F_max", bool(lo0 < LOW_GAP_MIN))
 
 
-def car_checks(met: Mapping[float, dict], label: str) -> list[Check]:
+def car_checks(met: Mapping[float, dict], label: str, suffix: str = "") -> list[Check]:
     pk = [met[u]["peak_m"] for u in (0.0, 1.0, 2.0)]
     ts = [met[u]["t_s"] for u in (0.0, 1.0, 2.0)]
-    c1 = Check("C11", "the peak body displacement falls as the voltage rises", "Fig. 13",
+    c1 = Check("C11" + suffix, "the peak body displacement falls as the voltage rises", "Fig. 13",
                f"{label}: peak {pk[0] * 100:.2f} / {pk[1] * 100:.2f} / {pk[2] * 100:.2f} cm at "
                "0 / 1 / 2 V", "peak(0 V) > peak(1 V) > peak(2 V)", bool(pk[0] > pk[1] > pk[2]))
     fin = all(math.isfinite(x) for x in ts)
-    c2 = Check("C12", "the damping (settling) time falls as the voltage rises", "Fig. 13",
+    c2 = Check("C12" + suffix, "the damping (settling) time falls as the voltage rises", "Fig. 13",
                f"{label}: t_s " + " / ".join(f"{x:.2f}" if math.isfinite(x) else "n.s."
                                             for x in ts) + " s at 0 / 1 / 2 V (primary definition)", "t_s(0 V) > t_s(1 V) > t_s(2 V)",
                bool(fin and ts[0] > ts[1] > ts[2]))

@@ -12,7 +12,7 @@ For every candidate unit interpretation this script computes
   2. the quarter-car response to a 5 cm square bump at 0/1/2 V for several bump
      widths: peak body displacement, its reduction, settling time and its reduction.
 
-Run:  /tmp/study-venv/bin/python studies/interpretation/study.py
+Run:  .venv/bin/python studies/interpretation/study.py
 Writes PNGs into studies/interpretation/out/ and prints markdown tables.
 """
 import os

@@ -1,0 +1,169 @@
+"""Reliability through fmpy, a foreign host (docs/reliability.md).
+
+Every :class:`cosim.FmuSlave` extracts the FMU into a new directory and fmpy loads the binary
+from there; ``freeInstance`` also unloads it (``dlclose``).  So these tests cover, in a Python
+process: load / instantiate / step / free / unload cycles, two copies of each FMU loaded from two
+paths at the same time, FMU-state loops, and a coupled run with rejected calls mixed in that
+must give exactly the run without them.
+
+Run by pytest, and as a script under valgrind memcheck by ``scripts/valgrind`` (``python
+tests/python/test_reliability_fmpy.py``), with ``RELIABILITY_FMPY_SCALE`` (default 1.0)
+scaling the loop counts.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+if str(ROOT / "scripts") not in sys.path:
+    sys.path.insert(0, str(ROOT / "scripts"))
+
+import cosim  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+
+SCALE = float(os.environ.get("RELIABILITY_FMPY_SCALE", "1.0"))
+FMI2_ERROR = 3
+
+
+def _n(k: int) -> int:
+    return max(1, int(round(k * SCALE)))
+
+
+def _short_run(path: Path, steps: int = 20) -> list[float]:
+    log = cosim.LogRecorder()
+    with cosim.FmuSlave(path, logger=log) as s:
+        names = s.input_names
+        out = []
+        for i in range(steps):
+            s.set_inputs({n: 0.1 * math.sin(0.3 * i) for n in names})
+            s.do_step(i * 1e-3, 1e-3)
+            out.extend(s.get(s.output_names))
+        assert not [r for r in log.records if r[1] >= FMI2_ERROR], log.text()
+        return out
+
+
+def test_load_instantiate_free_cycles(damper_fmu, car_fmu):
+    """Load, instantiate, step, free and unload each FMU many times: identical every time."""
+    for path in (damper_fmu, car_fmu):
+        first = _short_run(path)
+        for _ in range(_n(100)):
+            assert _short_run(path) == first
+
+
+def test_two_copies_from_two_paths(damper_fmu, car_fmu):
+    """Two copies of each FMU loaded at once (two extractions); a state moves between them."""
+    for path in (damper_fmu, car_fmu):
+        a = cosim.FmuSlave(path, instance_name="copy-a")
+        b = cosim.FmuSlave(path, instance_name="copy-b")
+        try:
+            assert a.unzipdir != b.unzipdir
+            names = a.input_names
+            for i in range(_n(500)):
+                u = {n: 0.2 * math.sin(0.01 * i) for n in names}
+                a.set_inputs(u)
+                b.set_inputs(u)
+                a.do_step(i * 1e-3, 1e-3)
+                b.do_step(i * 1e-3, 1e-3)
+                assert a.get(a.output_names) == b.get(b.output_names)
+            state = a.fmu.getFMUstate()
+            data = a.fmu.serializeFMUstate(state)
+            a.fmu.freeFMUstate(state)
+            restored = b.fmu.deSerializeFMUstate(data)
+            b.fmu.setFMUstate(restored)
+            b.fmu.freeFMUstate(restored)
+            t = _n(500) * 1e-3
+            for i in range(_n(200)):
+                a.do_step(t + i * 1e-3, 1e-3)
+                b.do_step(t + i * 1e-3, 1e-3)
+            assert a.get(a.output_names) == b.get(b.output_names)
+        finally:
+            a.close()
+            b.close()
+
+
+def test_fmu_state_loops(damper_fmu, car_fmu):
+    """get/set/free and serialize/deserialize loops; restoring always gives the same outputs."""
+    for path in (damper_fmu, car_fmu):
+        with cosim.FmuSlave(path) as s:
+            for i in range(50):
+                s.set_inputs({n: 0.1 for n in s.input_names})
+                s.do_step(i * 1e-3, 1e-3)
+            saved = s.fmu.getFMUstate()
+            ref = s.get(s.output_names)
+            for i in range(_n(300)):
+                st = s.fmu.getFMUstate()
+                s.do_step(0.05, 1e-3)
+                s.fmu.setFMUstate(st)
+                s.fmu.freeFMUstate(st)
+            data = s.fmu.serializeFMUstate(saved)
+            for i in range(_n(150)):
+                st = s.fmu.deSerializeFMUstate(data)
+                s.fmu.setFMUstate(st)
+                s.fmu.freeFMUstate(st)
+                assert s.get(s.output_names) == ref
+            s.fmu.freeFMUstate(saved)
+
+
+def _coupled(damper_fmu, car_fmu, steps: int, hostile: bool) -> list[float]:
+    """Jacobi coupling at 1 ms; with ``hostile``, rejected calls are interleaved."""
+    log_d, log_c = cosim.LogRecorder(), cosim.LogRecorder()
+    d = cosim.FmuSlave(damper_fmu, logger=log_d, inputs={"u": 1.0})
+    c = cosim.FmuSlave(car_fmu, logger=log_c, parameters={"road": 1})
+    rejected = 0
+    try:
+        out = []
+        for i in range(steps):
+            t = i * 1e-3
+            if hostile and i % 25 == 0:
+                for call in (
+                    lambda: d.set_values({"v_rel": math.nan}),
+                    lambda: c.set_values({"F_d": math.inf}),
+                    lambda: d.fmu.getReal([999]),
+                    lambda: c.set_values({"m_b": 1.0}),        # fixed after initialization
+                    lambda: d.fmu.doStep(t + 1.0, 1e-3),        # wrong communication point
+                    lambda: c.fmu.doStep(t, -1e-3),             # negative step
+                    lambda: d.fmu.deSerializeFMUstate(b"RSFMU2ST" + b"\0" * 40),
+                ):
+                    try:
+                        call()
+                    except FMICallException as e:
+                        assert e.status == FMI2_ERROR
+                        rejected += 1
+                    else:
+                        raise AssertionError("a bad call was accepted")
+            v = c.get(["v_rel"])[0]
+            d.set_inputs({"v_rel": v})
+            f = d.get(["F"])[0]
+            c.set_inputs({"F_d": f})
+            d.do_step(t, 1e-3)
+            c.do_step(t, 1e-3)
+            out.extend((v, f))
+        if hostile:
+            errors = [r for r in log_d.records + log_c.records if r[1] >= FMI2_ERROR]
+            assert len(errors) == rejected, "every rejected call logs exactly one error"
+            assert all(": " in r[3] and r[3].startswith("fmi2") for r in errors)
+        return out
+    finally:
+        d.close()
+        c.close()
+
+
+def test_rejected_calls_change_nothing_in_a_coupled_run(damper_fmu, car_fmu):
+    steps = _n(1500)
+    clean = _coupled(damper_fmu, car_fmu, steps, hostile=False)
+    assert all(math.isfinite(x) for x in clean)
+    assert _coupled(damper_fmu, car_fmu, steps, hostile=True) == clean
+
+
+if __name__ == "__main__":
+    # Script mode (scripts/valgrind): every test above, without pytest.
+    damper, car = cosim.DAMPER_FMU, cosim.CAR_FMU
+    for name, fn in list(globals().items()):
+        if name.startswith("test_") and callable(fn):
+            fn(damper, car)
+            print(f"{name}: ok", flush=True)
