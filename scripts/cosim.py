@@ -1,7 +1,7 @@
 """A small fixed-step co-simulation master for the MR damper and quarter car FMUs.
 
 Importable library (``import cosim`` with ``scripts/`` on ``sys.path``) used by
-``scripts/bump.py``, ``scripts/make_ssp.py`` and the Python tests.  Everything goes
+``scripts/report.py``, ``scripts/make_ssp.py`` and the Python tests.  Everything goes
 through fmpy's public API (``fmpy.read_model_description``, ``fmpy.extract``,
 ``fmpy.fmi2.FMU2Slave``).
 

@@ -42,7 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np  # noqa: E402
 
 from paper import (bench, car, claims, common, correlation, identification, params,  # noqa: E402
-                   search, settling)
+                   search, settling, surrogate)
 from paper.waveforms import Waveform  # noqa: E402
 
 EXPERIMENTS = ("bench", "claims", "voltage-law", "bump", "headline", "search", "identify",
@@ -225,7 +225,8 @@ def exp_voltage_law(ctx: Ctx) -> Section:
             r = runs[(law, kind)]
             sl = r.last_cycle()
             axs[0, j].plot(r.t[sl], r.F[sl], color=c, lw=1.2,
-                           label=f"voltage_law = {law} ({'k_wa + k_wb u' if law == 0 else 'k_wa + k_wb |u|'})")
+                           label=f"voltage_law = {law} "
+                                 f"({'k_wa + k_wb u' if law == 0 else 'k_wa + k_wb |u|'})")
             axs[1, j].plot(r.v[sl], r.F[sl], color=c, lw=1.2)
         for rr, ls, lab in ((ref, "--", f"constant {U:g} V"), (zero, ":", "constant 0 V")):
             sl = rr.last_cycle()
@@ -278,7 +279,8 @@ def exp_voltage_law(ctx: Ctx) -> Section:
         img(path, "voltage law"), "",
         common.md_table(["waveform", "voltage_law", "F_max [N]", "largest force jump [N]",
                          "high-speed gap [N]",
-                         f"min hysteresis force |F - k_d v| at high speed while u < 0 [N] (0 V level: {k_wa:g})"],
+                         "min hysteresis force |F - k_d v| at high speed while u < 0 [N] "
+                         f"(0 V level: {k_wa:g})"],
                         rows), "",
         "What the paper says about the symmetric pulses (Figs. 10-11), and which law gives it:", "",
         common.md_table(["paper (Figs. 10-11)", "law 0 (linear, printed)", "law 1 (|u|)"], [
@@ -368,6 +370,7 @@ def exp_bump(ctx: Ctx) -> Section:
         img(path, "body displacement"), "", img(path2, "damper force"), "",
         "CSV: `bump_fig13.csv` (table), `bump_timeseries.csv` (z_r, z_b and F per voltage)."]
     ctx.results["bump"] = met
+    ctx.results["bump_table"] = "\n".join(lines[2:5])
     return Section("4. Quarter car over the 5 cm square bump (Table 3, Fig. 13)",
                    "\n".join(lines), [path, path2])
 
@@ -542,7 +545,7 @@ def exp_search(ctx: Ctx) -> Section:
                          **{f"near_{k}": el[k] for k in common.DAHL if el}})
     common.write_csv(ctx.out / "search.csv", csv_rows)
     # surrogate vs FMU on the default set
-    t, Z, _ = __import__("paper.surrogate", fromlist=["x"]).simulate_bump(
+    t, Z, _ = surrogate.simulate_bump(
         ctx.car, ctx.damper, list(car.VOLTAGES), ctx.t_end, h=ctx.h, width=ctx.width0)
     runs = ctx.car_runs([("default", ctx.width0, u) for u in car.VOLTAGES])
     dev = max(float(np.max(np.abs(runs[("default", ctx.width0, u)]["car.z_b"] - Z[:, j])))
@@ -563,9 +566,10 @@ def exp_search(ctx: Ctx) -> Section:
                   "and it moves by about half an oscillation period when a crest crosses the "
                   "band edge, so any match of the damping-time reductions is fragile.")
     if _fit_available(ctx):
-        stored = (f"The labelled FIT of section 5 ({common.fmt_params(ctx.sets['fit'])}) comes from "
+        stored = (f"The labelled FIT of section 5 ({common.fmt_params(ctx.sets['fit'])}) comes "
+                  "from "
                   "the longer search `studies/headline_search/study.py` (400 candidates x 21 "
-                  "rounds, two seeds, every width; its table is in "
+                  "rounds, two seeds, every width, then refined locally; its table is in "
                   "`studies/headline_search/out/results.md`).")
     ctx.results["search"] = csv_rows
     lines = [
@@ -600,7 +604,8 @@ def search_findings(rows) -> list[str]:
                      <= (1.0 if k.startswith("red") else 0.1)
                      for k in ("red_1V", "red_2V", "dts_1V", "dts_2V"))
         out.append(f"- {r['family']}, width {r['width']} s: cost {r['cost']:.2f}; with the FMUs "
-                   f"{'all four numbers within 1 %-point / 0.1 s of the paper' if within else 'not all four numbers within 1 %-point / 0.1 s of the paper'}"
+                   f"{'all' if within else 'not all'} four numbers within 1 %-point / 0.1 s "
+                   "of the paper"
                    f"; bench change 0 -> 1 V {r['bench_dF_0_1V']:.0f} N (paper ~800 N).")
     kwb = [r["k_wb"] for r in rows if math.isfinite(r["cost"])]
     kwb += [v for r in rows if r.get("near_count") for v in r["near_k_wb"]]
@@ -954,7 +959,8 @@ def main(argv=None) -> int:
                         [[params.LABELS[s], *(f"{ctx.sets[s][k]:.6g}" for k in common.DAHL),
                           {"printed_si": "paper's printed numbers, SI units assumed",
                            "default": "the damper FMU's start values (modelDescription.xml)",
-                           "fit": "fit to the headline (studies/headline_search); not the paper's"}[s]]
+                           "fit": "fit to the headline (studies/headline_search); "
+                                  "not the paper's"}[s]]
                          for s in ("printed_si", "default", "fit")
                          if s != "fit" or _fit_available(ctx)]),
         "", f"Quarter car (the car FMU's start values): m_b {ctx.car['m_b']:g} kg, m_w "
@@ -975,6 +981,8 @@ def main(argv=None) -> int:
     log(f"wrote {path} and {tag}.html ({wall:.0f} s)")
     print(f"wrote {path}")
     print(f"wrote {args.out / (tag + '.html')}")
+    if "bump" in selected:
+        print("\n" + ctx.results["bump_table"])
     if "headline" in selected:
         print("\n" + ctx.results["headline"]["table"])
     if "claims" in selected:

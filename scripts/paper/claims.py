@@ -235,6 +235,7 @@ def car_checks(met: Mapping[float, dict], label: str, suffix: str = "") -> list[
     fin = all(math.isfinite(x) for x in ts)
     c2 = Check("C12" + suffix, "the damping (settling) time falls as the voltage rises", "Fig. 13",
                f"{label}: t_s " + " / ".join(f"{x:.2f}" if math.isfinite(x) else "n.s."
-                                            for x in ts) + " s at 0 / 1 / 2 V (primary definition)", "t_s(0 V) > t_s(1 V) > t_s(2 V)",
+                                            for x in ts)
+               + " s at 0 / 1 / 2 V (primary definition)", "t_s(0 V) > t_s(1 V) > t_s(2 V)",
                bool(fin and ts[0] > ts[1] > ts[2]))
     return [c1, c2]

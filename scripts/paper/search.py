@@ -17,7 +17,8 @@ Families of candidates (all in log space):
 * ``free``: all four parameters free within ``BOUNDS`` (a fit, not the paper's values).
 
 Algorithm: cross-entropy search on :mod:`paper.surrogate` (communication step 1 ms, as the
-report's co-simulations), a random start of ``n`` candidates and ``iters`` rounds of ``n`` samples drawn around
+report's co-simulations), a random start of ``n`` candidates and ``iters`` rounds of ``n``
+samples drawn around
 the best 10 %, then the best 24 re-evaluated at the report's step (1 ms) and at half of it;
 a candidate whose numbers change by more than ``TOL_STEP`` between the two (coupling error,
 or an unstable explicit coupling of a very stiff damper) is rejected.  Deterministic for a
@@ -26,7 +27,6 @@ given seed.  The winners are re-run with the FMUs by the caller (``paper.headlin
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -82,7 +82,7 @@ class Found:
     params: dict            # best candidate (scalars)
     metrics: dict           # its headline numbers (surrogate, report step)
     cost: float
-    elite: dict = field(default_factory=dict)   # parameter ranges of the candidates with cost < NEAR
+    elite: dict = field(default_factory=dict)   # parameter ranges of the near fits (< NEAR)
     n_evaluated: int = 0
     extra: dict = field(default_factory=dict)
 
@@ -205,4 +205,5 @@ def robustness(car, p: dict, width, rel: float = 0.02, h: float = 1e-3, t_end: f
     return {k: (float(np.nanmin(m[k])), float(np.nanmax(m[k]))) for k in PAPER}
 
 
-__all__ = ["search", "refine", "robustness", "headline_metrics", "cost", "scale_family", "Found", "math"]
+__all__ = ["search", "refine", "robustness", "headline_metrics", "cost", "scale_family",
+           "Found"]

@@ -21,8 +21,6 @@ split.  :func:`check_against_fmu` in ``paper.headline`` compares it with the FMU
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import scipy.linalg
 
@@ -110,16 +108,4 @@ def _loop(n, x, w, k_d, gain, rho, h, Phi, g0, g1, zr, keep_every, Z, Fs):
         x = Phi @ x + g0 * F + g1 * zr[i]
 
 
-def dahl_w(v: np.ndarray, rho, h: float, w0: float = 0.0) -> np.ndarray:
-    """``w`` at the samples of a ZOH velocity record ``v`` (exact solution of eq. (2))."""
-    rho = np.atleast_1d(np.asarray(rho, dtype=float))
-    out = np.empty((len(v), rho.size))
-    w = np.full(rho.size, float(w0))
-    for i, vi in enumerate(v):
-        out[i] = w
-        s = -1.0 if vi < 0.0 else 1.0
-        w = s + (w - s) * np.exp(-rho * abs(vi) * h)
-    return out
-
-
-__all__ = ["car_propagator", "square_bump", "simulate_bump", "dahl_w", "math"]
+__all__ = ["car_propagator", "square_bump", "simulate_bump"]
