@@ -137,10 +137,18 @@ def main() -> None:
               "| run | wall [s] | loop [s] | z_b error | peak error | wall / (c) | loop / (c) | error / (c) | wall / (c ramp) | error / (c ramp) |",
               "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for r in cmp_["rows"]:
+            if r["key"] == "d_tight":  # the reference itself: its error is 0 by construction
+                r["error_ratio_c"] = r["error_ratio_c_ramp"] = None
             L.append(f"| ({r['key']}) {r['label']} | {r['wall_s']:.4f} | {fmt(r['loop_s'], '.4f')} | {r['traj']:.2e} | {r['peak']:.2e} | "
                      f"{r['wall_ratio_c']:.2f} | {fmt(r['loop_ratio_c'], '.1f')} | {fmt(r['error_ratio_c'], '.3g')} | "
                      f"{r['wall_ratio_c_ramp']:.2f} | {fmt(r['error_ratio_c_ramp'], '.3g')} |")
         rows = {r["key"]: r for r in cmp_["rows"]}
+        if "a_rust" in rows:
+            steps = cmp_["t_end"] / cmp_["h"]
+            per = (rows["a_rust"]["loop_s"] - rows["c"]["loop_s"]) / steps
+            L += ["", f"The pythonfmu damper costs about {per * 1e6:.0f} us per step in the Rust master (its loop minus ours, "
+                  f"over {steps:.0f} steps), against tens of ns for ours (section 1)."]
+            summary.append(f"pythonfmu damper: about {per * 1e6:.0f} us per step even in the Rust master")
         for k in ("a", "a_rust", "b", "b_ramp", "d_default", "d_user", "d_tight"):
             if k in rows:
                 r = rows[k]

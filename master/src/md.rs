@@ -193,3 +193,39 @@ impl ModelDescription {
         self.variables.iter().filter(move |v| v.var_type == VarType::Real && v.causality == causality)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="m &amp; n" guid="{g}">
+  <CoSimulation modelIdentifier="m" canInterpolateInputs="true" maxOutputDerivativeOrder="1"/>
+  <DefaultExperiment startTime="0" stopTime="3" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="0" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="1" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="z" valueReference="2" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="n" valueReference="3" causality="parameter" variability="fixed"><Integer start="2"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="2" dependencies="1"/><Unknown index="3" dependencies=""/></Outputs>
+  <InitialUnknowns><Unknown index="2"/></InitialUnknowns></ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn parses_what_a_master_needs() {
+        let md = ModelDescription::parse(XML).unwrap();
+        assert_eq!((md.model_name.as_str(), md.guid.as_str(), md.model_identifier.as_str()), ("m & n", "{g}", "m"));
+        assert!(md.can_interpolate_inputs);
+        assert_eq!(md.max_output_derivative_order, 1);
+        assert_eq!(md.default_experiment.stop_time, Some(3.0));
+        assert_eq!(md.variable("n").unwrap().var_type, VarType::Integer);
+        assert_eq!(md.variable("y").unwrap().value_reference, 1);
+        assert!(md.feeds_through("y", "u"));
+        assert!(!md.feeds_through("z", "u"));
+        assert_eq!(md.reals("output").count(), 2);
+        assert!(md.variable("nope").unwrap_err().0.contains("nope"));
+        assert!(ModelDescription::parse(&XML.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"")).is_err());
+        assert!(ModelDescription::parse(&XML.replace("<CoSimulation", "<ModelExchange")).is_err());
+    }
+}

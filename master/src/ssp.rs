@@ -117,3 +117,41 @@ pub fn load(path: &Path) -> Result<(Ssd, SystemBuilder), Error> {
     }
     Ok((ssd, b.keep_dir(dir)))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Both layouts: parameter values at system level (`component.variable`) and inside a
+    /// component (plain names, with an optional prefix).
+    #[test]
+    fn parameter_bindings_at_system_and_component_level() {
+        let xml = r#"<ssd:SystemStructureDescription xmlns:ssd="s" xmlns:ssv="v" version="1.0" name="x">
+  <ssd:System name="sys">
+    <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet><ssv:Parameters>
+      <ssv:Parameter name="car.road"><ssv:Integer value="1"/></ssv:Parameter>
+    </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="car" source="resources/car.fmu">
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet><ssv:Parameters>
+          <ssv:Parameter name="m_b"><ssv:Real value="342.0"/></ssv:Parameter>
+        </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="damper" source="resources/damper.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="car" startConnector="v_rel" endElement="damper" endConnector="v_rel"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="10.0"/>
+</ssd:SystemStructureDescription>"#;
+        let s = Ssd::parse(xml).unwrap();
+        assert_eq!(s.name, "sys");
+        assert_eq!(s.components, vec![("car".into(), "resources/car.fmu".into()), ("damper".into(), "resources/damper.fmu".into())]);
+        assert_eq!(s.connections, vec![("car.v_rel".into(), "damper.v_rel".into())]);
+        assert_eq!(s.parameters, vec![("car.road".into(), "1".into()), ("car.m_b".into(), "342.0".into())]);
+        assert_eq!((s.start_time, s.stop_time), (Some(0.0), Some(10.0)));
+        let bad = xml.replace(r#"startElement="car" "#, "");
+        assert!(Ssd::parse(&bad).unwrap_err().0.contains("system's own connectors"));
+    }
+}

@@ -465,3 +465,53 @@ impl System {
 fn at(e: Error, t: f64) -> Error {
     err(format!("at t = {t}: {e}"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_is_exact_when_the_step_divides_the_span() {
+        assert_eq!(grid(0.0, 4.5, 1e-3).unwrap(), (4500, true));
+        assert_eq!(grid(0.0, 4.5, 1e-4).unwrap(), (45000, true));
+        assert_eq!(grid(0.0, 1.0, 0.3).unwrap(), (4, false)); // 3 steps of 0.3 and one of 0.1
+        assert!(grid(0.0, 1.0, 0.0).is_err());
+        assert!(grid(0.0, 1.0, f64::NAN).is_err());
+        assert!(grid(1.0, 1.0, 0.1).is_err());
+    }
+
+    fn link(from: usize, to: usize) -> Link {
+        Link { from, from_vr: 0, to, to_vr: 0, label: format!("{from}->{to}"), ramp_capable: true }
+    }
+
+    /// Pairs (0,1), (2,3) and a lone component 4 are three clusters, each with its own links
+    /// in their original order.
+    #[test]
+    fn independent_subsystems_are_separate_clusters() {
+        let links = vec![link(0, 1), link(2, 3), link(1, 0), link(3, 2)];
+        let c = clusters(5, &links);
+        assert_eq!(c, vec![(vec![0, 1], vec![0, 2]), (vec![2, 3], vec![1, 3]), (vec![4], vec![])]);
+        // a chain 0 -> 1 -> 2 is one cluster
+        assert_eq!(clusters(3, &[link(1, 2), link(0, 1)]), vec![(vec![0, 1, 2], vec![0, 1])]);
+    }
+
+    #[test]
+    fn interpolation_names() {
+        assert_eq!("zoh".parse::<Interpolation>().unwrap(), Interpolation::Zoh);
+        assert_eq!("ramp".parse::<Interpolation>().unwrap(), Interpolation::Ramp);
+        assert!("cubic".parse::<Interpolation>().unwrap_err().0.contains("cubic"));
+    }
+
+    #[test]
+    fn csv_has_a_header_and_round_trip_numbers() {
+        let t = Trajectory { columns: vec!["time".into(), "a.x".into()], data: vec![0.0, 0.1, 1e-3, -1.0 / 3.0], steps: 1, wall: 0.0, cpu: 0.0 };
+        let mut out = Vec::new();
+        t.write_csv(&mut out).unwrap();
+        let s = String::from_utf8(out).unwrap();
+        let lines: Vec<&str> = s.lines().collect();
+        assert_eq!(lines[0], "time,a.x");
+        let x: f64 = lines[2].split(',').nth(1).unwrap().parse().unwrap();
+        assert_eq!(x, -1.0 / 3.0);
+        assert_eq!(t.column("a.x").unwrap(), vec![0.1, -1.0 / 3.0]);
+    }
+}

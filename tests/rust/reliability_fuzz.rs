@@ -8,12 +8,14 @@
 //!   regression corpus: sequences that reached new (function, state, status, reason) outcomes
 //!   in long runs, plus minimized failures) is replayed first.
 //! * `random_call_sequences_keep_every_invariant`: `FUZZ_CASES` new sequences per FMU (default
-//!   1500), up to `FUZZ_MAX_LEN` operations each (default 60), from the seed `FUZZ_SEED`
+//!   3000), up to `FUZZ_MAX_LEN` operations each (default 60), from the seed `FUZZ_SEED`
 //!   (default fixed, so CI is reproducible; set it to explore). A failure is shrunk by proptest
 //!   to a minimal sequence, printed, and written to `$CARGO_TARGET_TMPDIR/fuzz-failure-*.json`
 //!   (copy it into `tests/fuzz-corpus/` once fixed). The sequence being run is always in
 //!   `$CARGO_TARGET_TMPDIR/fuzz-current-<fmu>.json`, so a crash of the process can be replayed.
-//!   `FUZZ_UPDATE_CORPUS=1` saves every sequence that reached a new outcome into the corpus.
+//!   `FUZZ_UPDATE_CORPUS=1` adds every sequence that reached a new outcome (minimized by deleting
+//!   calls) to the corpus, then keeps in `tests/fuzz-corpus/<fmu>.jsonl` a subset reaching
+//!   every outcome the corpus reaches (greedy set cover).
 //!   Findings (suspicious answers that are not crashes, see `Stats::findings`) are printed;
 //!   `FUZZ_STRICT=1` makes them failures.
 //!
@@ -42,20 +44,78 @@ fn ctx(name: &str, other: &str) -> Ctx {
     Ctx::new(lib(name), lib(other))
 }
 
-/// The corpus files, sorted.
+/// The corpus: `*.json` files hold one sequence each (hand-kept regressions, minimized
+/// failures), `<fmu>.jsonl` one sequence per line (grown by `FUZZ_UPDATE_CORPUS=1`). Sorted; the
+/// path names the line for `.jsonl`.
 fn corpus() -> Vec<(PathBuf, Sequence)> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(corpus_dir())
-        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json")).collect())
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json" || x == "jsonl")).collect()
+        })
         .unwrap_or_default();
     files.sort();
-    files
-        .into_iter()
-        .map(|p| {
-            let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let mut out = Vec::new();
+    for p in files {
+        let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        if p.extension().is_some_and(|x| x == "jsonl") {
+            for (i, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+                let seq = Sequence::from_json(line).unwrap_or_else(|e| panic!("{}:{}: not a fuzz sequence: {e}", p.display(), i + 1));
+                out.push((PathBuf::from(format!("{}:{}", p.display(), i + 1)), seq));
+            }
+        } else {
             let seq = Sequence::from_json(&text).unwrap_or_else(|e| panic!("{}: not a fuzz sequence: {e}", p.display()));
-            (p, seq)
+            out.push((p, seq));
+        }
+    }
+    out
+}
+
+/// Rewrite `<fmu>.jsonl` with a small subset of the grown corpus (`<fmu>.jsonl` lines, the
+/// auto-saved `<fmu>-<hash>.json` files and `extra`) that reaches every outcome they reach
+/// (greedy set cover); the auto-saved files are removed.
+fn compact(c: &Ctx, name: &str, extra: Vec<Sequence>) -> usize {
+    let dir = corpus_dir();
+    let auto = |p: &std::path::Path| {
+        let f = p.file_name().unwrap().to_string_lossy().to_string();
+        f.starts_with(&format!("{name}-")) && f.ends_with(".json") && f.len() == name.len() + 1 + 16 + 5
+    };
+    let mut seqs: Vec<Sequence> = extra;
+    let mut remove = Vec::new();
+    for (p, seq) in corpus() {
+        let ps = p.to_string_lossy().to_string();
+        if ps.contains(&format!("{name}.jsonl:")) {
+            seqs.push(seq);
+        } else if auto(&p) {
+            seqs.push(seq);
+            remove.push(p);
+        }
+    }
+    let covs: Vec<BTreeSet<String>> = seqs
+        .iter()
+        .map(|s| {
+            let mut st = Stats::default();
+            if run_one(c, s, &mut st).is_ok() { st.coverage } else { BTreeSet::new() }
         })
-        .collect()
+        .collect();
+    let mut left: BTreeSet<String> = covs.iter().flatten().cloned().collect();
+    let mut keep = Vec::new();
+    while !left.is_empty() {
+        let (i, n) = covs.iter().enumerate().map(|(i, c)| (i, c.intersection(&left).count())).max_by_key(|&(i, n)| (n, std::cmp::Reverse(seqs[i].calls.len()))).unwrap();
+        if n == 0 {
+            break;
+        }
+        let gained: BTreeSet<String> = covs[i].intersection(&left).cloned().collect();
+        for k in &covs[i] {
+            left.remove(k);
+        }
+        // Keep only what reaches the outcomes it was chosen for.
+        keep.push(serde_json::to_string(&minimize(c, &seqs[i], &gained)).unwrap());
+    }
+    std::fs::write(dir.join(format!("{name}.jsonl")), keep.join("\n") + "\n").unwrap();
+    for p in remove {
+        let _ = std::fs::remove_file(p);
+    }
+    keep.len()
 }
 
 fn run_one(ctx: &Ctx, seq: &Sequence, stats: &mut Stats) -> Result<(), String> {
@@ -82,9 +142,39 @@ fn corpus_replays_cleanly() {
             }
         }
     }
-    figure(&format!("fuzz corpus replay ({} files): {}", files.len(), stats.summary()));
+    figure(&format!("fuzz corpus replay ({} sequences): {}", files.len(), stats.summary()));
+    if std::env::var_os("FUZZ_PRINT_COVERAGE").is_some() {
+        for k in &stats.coverage {
+            figure(&format!("outcome: {k}"));
+        }
+    }
     report_findings(&stats);
     assert!(failures.is_empty(), "corpus sequences fail:\n{}", failures.join("\n"));
+}
+
+/// The shortest sequence found by deleting chunks of calls that still reaches every outcome in
+/// `must` (and passes): what is kept in the corpus.
+fn minimize(c: &Ctx, seq: &Sequence, must: &BTreeSet<String>) -> Sequence {
+    let mut cur = seq.clone();
+    let mut chunk = (cur.calls.len() / 2).max(1);
+    loop {
+        let mut i = 0;
+        while i < cur.calls.len() {
+            let mut cand = cur.clone();
+            let end = (i + chunk).min(cand.calls.len());
+            cand.calls.drain(i..end);
+            let mut st = Stats::default();
+            if run_one(c, &cand, &mut st).is_ok() && must.is_subset(&st.coverage) {
+                cur = cand;
+            } else {
+                i += chunk;
+            }
+        }
+        if chunk == 1 {
+            return cur;
+        }
+        chunk /= 2;
+    }
 }
 
 fn seed_bytes(seed: u64) -> [u8; 32] {
@@ -109,7 +199,7 @@ fn report_findings(stats: &Stats) {
 
 #[test]
 fn random_call_sequences_keep_every_invariant() {
-    let cases: u32 = env_or("FUZZ_CASES", 1500);
+    let cases: u32 = env_or("FUZZ_CASES", 3000);
     let max_len: usize = env_or("FUZZ_MAX_LEN", 60);
     let seed: u64 = env_or("FUZZ_SEED", 0x5eed_f00d_2024);
     let update = std::env::var_os("FUZZ_UPDATE_CORPUS").is_some_and(|v| v != "0");
@@ -136,6 +226,7 @@ fn random_call_sequences_keep_every_invariant() {
         let stats = RefCell::new(Stats::default());
         let known_cell = RefCell::new(std::mem::take(&mut known));
         let saved_cell = RefCell::new(0usize);
+        let new_seqs: RefCell<Vec<Sequence>> = RefCell::new(Vec::new());
         let current = tmp.join(format!("fuzz-current-{name}.json"));
         let result = runner.run(&harness::sequence(name, c.n_vars(), max_len), |seq| {
             let _ = std::fs::write(&current, seq.to_json());
@@ -145,11 +236,8 @@ fn random_call_sequences_keep_every_invariant() {
                 let mut kn = known_cell.borrow_mut();
                 let new: Vec<&String> = st.coverage.iter().filter(|x| !kn.contains(*x)).collect();
                 if !new.is_empty() {
-                    let text = seq.to_json();
-                    let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
-                    let p = corpus_dir().join(format!("{name}-{h:016x}.json"));
-                    std::fs::create_dir_all(corpus_dir()).unwrap();
-                    std::fs::write(&p, text).unwrap();
+                    let must: BTreeSet<String> = new.into_iter().cloned().collect();
+                    new_seqs.borrow_mut().push(minimize(&c, &seq, &must));
                     *saved_cell.borrow_mut() += 1;
                     kn.extend(st.coverage.iter().cloned());
                 }
@@ -159,6 +247,10 @@ fn random_call_sequences_keep_every_invariant() {
         });
         known = known_cell.into_inner();
         saved += saved_cell.into_inner();
+        if update {
+            let kept = compact(&c, name, new_seqs.into_inner());
+            figure(&format!("fuzz corpus: tests/fuzz-corpus/{name}.jsonl now holds {kept} sequences"));
+        }
         let st = stats.into_inner();
         figure(&format!("fuzz {name} (seed {seed:#x}, {cases} cases, up to {max_len} ops): {}", st.summary()));
         total.merge(st);
@@ -178,7 +270,7 @@ fn random_call_sequences_keep_every_invariant() {
     }
     figure(&format!("fuzz total: {} in {:.1} s", total.summary(), t0.elapsed().as_secs_f64()));
     if update {
-        figure(&format!("fuzz corpus: {saved} new sequences saved into tests/fuzz-corpus/"));
+        figure(&format!("fuzz corpus: {saved} sequences reached new outcomes"));
     }
     report_findings(&total);
     // The run must actually reach deep: every function called in an allowed state with OK.

@@ -690,6 +690,8 @@ pub struct Stats {
     pub check_calls: u64,
     pub by_status: BTreeMap<String, u64>,
     pub errors_logged: u64,
+    /// Calls given a NULL instance (after a failed fmi2Instantiate or fmi2FreeInstance).
+    pub null_calls: u64,
     pub refused_by_state: u64,
     pub step_failures: u64,
     pub corrupted_states: u64,
@@ -711,13 +713,14 @@ impl Stats {
     pub fn summary(&self) -> String {
         let st: Vec<String> = self.by_status.iter().map(|(k, v)| format!("{k} {v}")).collect();
         format!(
-            "{} sequences, {} FMI calls fuzzed ({}), {} errors logged ({} refused by the state machine, {} failed steps), {} corrupted states fed to fmi2DeSerializeFMUstate, {} instantiations, {} further calls by the checks, {} distinct (function, state, status, reason) outcomes",
+            "{} sequences, {} FMI calls fuzzed ({}), {} fmi2Error answers of an instance, each checked for its logged reason ({} refused by the state machine, {} failed steps), {} calls with a NULL instance, {} corrupted states fed to fmi2DeSerializeFMUstate, {} instantiations, {} further calls by the checks, {} distinct (function, state, status, reason) outcomes",
             self.sequences,
             self.calls,
             st.join(", "),
             self.errors_logged,
             self.refused_by_state,
             self.step_failures,
+            self.null_calls,
             self.corrupted_states,
             self.instantiations,
             self.check_calls,
@@ -732,6 +735,7 @@ impl Stats {
             *self.by_status.entry(k).or_default() += v;
         }
         self.errors_logged += o.errors_logged;
+        self.null_calls += o.null_calls;
         self.refused_by_state += o.refused_by_state;
         self.step_failures += o.step_failures;
         self.corrupted_states += o.corrupted_states;
@@ -896,6 +900,7 @@ impl<'a> Harness<'a> {
         let c = self.slots[s].c;
         if c.is_null() {
             let st = f(c);
+            self.stats.null_calls += 1;
             self.count(func, "NoInstance", st, "NULL instance");
             if st != fmi2Error {
                 return self.fail(format!("{func} with a NULL instance returned {}", status_name(st)));
@@ -921,8 +926,8 @@ impl<'a> Harness<'a> {
         let first_reason = errors.first().map(|m| m.to_string()).unwrap_or_default();
         self.count(func, st0.name(), status, &first_reason);
         if status == fmi2Error {
-            self.stats.errors_logged += 1;
             if logs {
+                self.stats.errors_logged += 1;
                 let Some(m) = errors.first() else {
                     return self.fail(format!("{func} returned fmi2Error in state {} without logging an error", st0.name()));
                 };
@@ -1922,6 +1927,13 @@ use super::rcommon::Record;
 /// replaced, so `variable `k_d` (vr 6): value -1 rejected` and the same for `rho` map together.
 pub fn reason_class(msg: &str) -> String {
     let body = msg.split_once(": ").map_or(msg, |(_, b)| b);
+    // Pointers and GUIDs are values too.
+    let body: String = body
+        .split(' ')
+        .map(|w| if w.starts_with("0x") || w.starts_with('{') || w.starts_with("`0x") { "P" } else { w })
+        .collect::<Vec<_>>()
+        .join(" ");
+    let body = body.as_str();
     let mut out = String::new();
     let mut in_tick = false;
     for ch in body.chars() {
