@@ -64,12 +64,14 @@ macro_rules! getter {
             guard::<M>(c, $cname, allowed::GET_VARIABLE, |inst| {
                 let vrs = c_slice(vr, n, "vr")?;
                 let out = c_slice_mut(values, n, "value")?;
-                let mut vars = Vec::with_capacity(n);
+                // Check every value reference first (nothing is written on a failure), then
+                // read; no allocation on this hot path.
                 for &r in vrs {
-                    vars.push(lookup::<M>(r, BaseType::$base)?);
+                    lookup::<M>(r, BaseType::$base)?;
                 }
-                for (o, v) in out.iter_mut().zip(vars) {
-                    if let Access::$base { get, .. } = v.access {
+                let vars = M::variables();
+                for (o, &r) in out.iter_mut().zip(vrs) {
+                    if let Access::$base { get, .. } = vars[r as usize].access {
                         *o = $conv(get(&inst.model));
                     }
                 }
@@ -88,15 +90,15 @@ pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference
     guard::<M>(c, "fmi2SetReal", allowed::SET_VARIABLE, |inst| {
         let vrs = c_slice(vr, n, "vr")?;
         let xs = c_slice(values, n, "value")?;
-        let mut todo = Vec::with_capacity(n);
+        // Atomic without allocating: check every element, then apply them all.
         for (&r, &x) in vrs.iter().zip(xs) {
             let v = lookup::<M>(r, BaseType::Real).map_err(|e| with_value(e, &x))?;
             check_settable(inst, r, v, &x)?;
             check_value(r, v, x, &x)?;
-            todo.push((v, x));
         }
-        for (v, x) in todo {
-            if let Access::Real { set: Some(set), .. } = v.access {
+        let vars = M::variables();
+        for (&r, &x) in vrs.iter().zip(xs) {
+            if let Access::Real { set: Some(set), .. } = vars[r as usize].access {
                 set(&mut inst.model, x);
             }
         }
@@ -110,15 +112,15 @@ pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
     guard::<M>(c, "fmi2SetInteger", allowed::SET_VARIABLE, |inst| {
         let vrs = c_slice(vr, n, "vr")?;
         let xs = c_slice(values, n, "value")?;
-        let mut todo = Vec::with_capacity(n);
+        // Atomic without allocating: check every element, then apply them all.
         for (&r, &x) in vrs.iter().zip(xs) {
             let v = lookup::<M>(r, BaseType::Integer).map_err(|e| with_value(e, &x))?;
             check_settable(inst, r, v, &x)?;
             check_value(r, v, x as f64, &x)?;
-            todo.push((v, x));
         }
-        for (v, x) in todo {
-            if let Access::Integer { set: Some(set), .. } = v.access {
+        let vars = M::variables();
+        for (&r, &x) in vrs.iter().zip(xs) {
+            if let Access::Integer { set: Some(set), .. } = vars[r as usize].access {
                 set(&mut inst.model, x);
             }
         }
@@ -132,15 +134,15 @@ pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
     guard::<M>(c, "fmi2SetBoolean", allowed::SET_VARIABLE, |inst| {
         let vrs = c_slice(vr, n, "vr")?;
         let xs = c_slice(values, n, "value")?;
-        let mut todo = Vec::with_capacity(n);
+        // Atomic without allocating: check every element, then apply them all.
         for (&r, &x) in vrs.iter().zip(xs) {
             let v = lookup::<M>(r, BaseType::Boolean).map_err(|e| with_value(e, &x))?;
             check_settable(inst, r, v, &x)?;
-            todo.push((v, x != fmi2False));
         }
-        for (v, x) in todo {
-            if let Access::Boolean { set: Some(set), .. } = v.access {
-                set(&mut inst.model, x);
+        let vars = M::variables();
+        for (&r, &x) in vrs.iter().zip(xs) {
+            if let Access::Boolean { set: Some(set), .. } = vars[r as usize].access {
+                set(&mut inst.model, x != fmi2False);
             }
         }
         after_set(inst);

@@ -771,11 +771,13 @@ fn log_events_category_switches_transition_messages() {
 
 #[test]
 fn unsupported_optional_functions_are_rejected() {
+    // Input/output derivatives are provided up to order 1 (canInterpolateInputs,
+    // maxOutputDerivativeOrder = 1): order 2 is refused; directional derivatives are absent.
     for fmu in both() {
         let i = ready(fmu, "unsupported");
         let a = i.api();
         let vr = [0u32];
-        let order = [1 as fmi2Integer];
+        let order = [2 as fmi2Integer];
         let mut r = [0.0];
         unsafe {
             let s = (a.fmi2SetRealInputDerivatives)(i.c, vr.as_ptr(), 1, order.as_ptr(), [1.0].as_ptr());

@@ -123,6 +123,11 @@ fn check(name: &str, r: &Report) {
         rg / 1024
     ));
     assert!(r.drift <= r.bound, "{name}: time drift {:e} s beyond the rounding bound {:e} s", r.drift, r.bound);
+    if std::env::var_os("RELIABILITY_UNDER_VALGRIND").is_some() {
+        // memcheck's shadow memory grows the RSS and its allocator is invisible to mallinfo2;
+        // it checks leaks itself.
+        return;
+    }
     assert!(hg <= 64 * 1024, "{name}: heap grew by {hg} bytes during the run: {:?}", r.heap);
     assert!(rg <= 1024 * 1024, "{name}: RSS grew by {} KiB during the run: {:?}", rg / 1024, r.rss);
 }

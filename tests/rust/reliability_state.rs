@@ -312,6 +312,13 @@ fn crafted_payload_values_are_rejected_or_harmless() {
             total.1 += 1;
             let mut slot = slot;
             s.free_state(&mut slot);
+            if p[0..4] == 7u32.to_le_bytes() {
+                // The state-machine tag of Fatal (bincode: the first u32 of the payload): known
+                // bug F3, an instance restored from it could never be reset or freed; shown by
+                // known_bug_f3_a_state_cannot_restore_the_fatal_state, not restored here.
+                fatal.push(format!("{name}: {what}: accepted (the Fatal tag); fmi2SetFMUstate would leave an instance in Fatal: not allowed in state Fatal"));
+                continue;
+            }
             // Accepted: restored into a fresh instance, it must still answer cleanly.
             let f = Slave::new(lib(name), "crafted-restored", false);
             let fapi = &f.lib.api;
