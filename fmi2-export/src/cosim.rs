@@ -36,6 +36,9 @@ pub unsafe fn do_step<M: Model>(c: fmi2Component, current: f64, h: f64, _no_set_
             ));
         }
         let end = current + h;
+        if !end.is_finite() {
+            return reject(format!("currentCommunicationPoint + communicationStepSize = {current:e} + {h:e} is not finite"));
+        }
         if let Some(stop) = inst.stop_time {
             if end > stop + time_slack(end, stop) {
                 return reject(format!("step to t = {end} goes beyond stopTime = {stop} set in fmi2SetupExperiment"));

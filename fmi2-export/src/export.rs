@@ -11,10 +11,16 @@ macro_rules! export_fmi2 {
     ($model:ty) => {
         /// The GUID of this FMU, derived from the content of its generated model description.
         pub fn fmu_guid() -> ::core::result::Result<&'static str, &'static str> {
-            static GUID: ::std::sync::OnceLock<::core::result::Result<String, String>> = ::std::sync::OnceLock::new();
-            match GUID.get_or_init(|| $crate::guid_of::<$model>()) {
-                Ok(g) => Ok(g.as_str()),
-                Err(e) => Err(e.as_str()),
+            // Kept in a fixed array, not a heap String: a static's heap memory is never freed,
+            // so it would leak at every dlclose of the library.
+            static GUID: ::std::sync::OnceLock<::core::option::Option<[u8; 38]>> = ::std::sync::OnceLock::new();
+            let g = GUID.get_or_init(|| {
+                let s = $crate::guid_of::<$model>().ok()?;
+                <[u8; 38]>::try_from(s.as_bytes()).ok()
+            });
+            match g {
+                Some(bytes) => ::core::str::from_utf8(bytes).map_err(|_| "the GUID is not UTF-8"),
+                None => Err("the variable table does not render to a valid model description (run the packager for details)"),
             }
         }
 

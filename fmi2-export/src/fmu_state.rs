@@ -42,7 +42,12 @@ fn store<M: Model>(inst: &mut Instance<M>, slot: *mut fmi2FMUstate, snap: Snapsh
 /// Bytes with a valid checksum can still carry values no sequence of FMI calls could produce
 /// (crafted or from a buggy writer): check them as if they had been set one by one.
 fn check_content<M: Model>(snap: &Snapshot<M>) -> Result<(), String> {
+    use crate::state::FmuState;
     use model_description::Access;
+    // This runtime never enters Fatal, StepFailed or StepCanceled, so no state of it holds them.
+    if matches!(snap.state, FmuState::Fatal | FmuState::StepFailed | FmuState::StepCanceled) {
+        return Err(format!("state-machine state {} cannot be restored", snap.state.name()));
+    }
     for (what, t) in [("time", Some(snap.time)), ("start time", Some(snap.start_time)), ("stop time", snap.stop_time), ("tolerance", snap.tolerance)] {
         if let Some(t) = t {
             if !t.is_finite() {
@@ -50,17 +55,20 @@ fn check_content<M: Model>(snap: &Snapshot<M>) -> Result<(), String> {
             }
         }
     }
-    for v in M::variables() {
-        let x = match v.access {
-            Access::Real { get, .. } => get(&snap.model),
-            Access::Integer { get, .. } => get(&snap.model) as f64,
-            Access::Boolean { .. } => continue,
-        };
-        if !x.is_finite() {
-            return Err(format!("variable `{}` = {x} is not finite", v.name));
-        }
-        if v.settable() {
-            v.range.check(x).map_err(|why| format!("variable `{}` = {x}: {why}", v.name))?;
+    // Parameters and inputs first (their ranges name the cause), then everything derived.
+    for settable in [true, false] {
+        for v in M::variables().iter().filter(|v| v.settable() == settable) {
+            let x = match v.access {
+                Access::Real { get, .. } => get(&snap.model),
+                Access::Integer { get, .. } => get(&snap.model) as f64,
+                Access::Boolean { .. } => continue,
+            };
+            if !x.is_finite() {
+                return Err(format!("variable `{}` = {x} is not finite", v.name));
+            }
+            if settable {
+                v.range.check(x).map_err(|why| format!("variable `{}` = {x}: {why}", v.name))?;
+            }
         }
     }
     snap.model.validate()

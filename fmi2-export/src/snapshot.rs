@@ -16,6 +16,7 @@
 //! ```
 
 use crate::state::FmuState;
+use bincode::Options;
 use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"RSFMU2ST";
@@ -118,7 +119,13 @@ pub fn from_bytes<M: for<'de> Deserialize<'de>>(bytes: &[u8], identifier: &str, 
     if r.at != body.len() {
         return Err(format!("FMU state has {} trailing bytes", body.len() - r.at));
     }
-    bincode::deserialize(payload).map_err(|e| format!("FMU state payload does not decode: {e}"))
+    // The encoding of `bincode::serialize` (fixed-width integers, little endian), with trailing
+    // bytes refused: a payload of another layout (e.g. a newer build) must not restore.
+    bincode::DefaultOptions::new()
+        .with_fixint_encoding()
+        .reject_trailing_bytes()
+        .deserialize(payload)
+        .map_err(|e| format!("FMU state payload does not decode: {e}"))
 }
 
 #[cfg(test)]

@@ -348,9 +348,13 @@ struct CacheEntry {
 /// not serialized: a deserialized propagator rebuilds it lazily.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Propagator {
-    /// Parameters the cached matrices belong to.
+    /// Bit pattern of the parameters the cached matrices belong to (valid when
+    /// `params_valid`). Plain integers rather than an `Option<CarParameters>`, so the comparison
+    /// never touches uninitialised bytes of a `None` (which memcheck would flag).
     #[serde(skip)]
-    params: Option<CarParameters>,
+    params_key: [u64; 5],
+    #[serde(skip)]
+    params_valid: bool,
     #[serde(skip)]
     cache: Vec<CacheEntry>,
     /// Slot replaced on the next miss once the cache is full (round robin).
@@ -374,16 +378,23 @@ impl Propagator {
         self.cache.len()
     }
 
-    /// Index in the cache of the transition for `(h, omega)`, computed on a miss. (An index,
-    /// not a copy: the 4x8 matrix is read in place on every step.)
-    fn transition(&mut self, p: &CarParameters, h: f64, omega: f64) -> usize {
-        if self.params != Some(*p) {
+    /// Empty the caches when the parameters differ from those they were built with.
+    fn invalidate_if_changed(&mut self, p: &CarParameters) {
+        let key = [p.m_b.to_bits(), p.m_w.to_bits(), p.k.to_bits(), p.k_t.to_bits(), p.c_s.to_bits()];
+        if !self.params_valid || self.params_key != key {
             self.cache.clear();
             self.next_slot = 0;
             self.ramp_cache.clear();
             self.ramp_next_slot = 0;
-            self.params = Some(*p);
+            self.params_key = key;
+            self.params_valid = true;
         }
+    }
+
+    /// Index in the cache of the transition for `(h, omega)`, computed on a miss. (An index,
+    /// not a copy: the 4x8 matrix is read in place on every step.)
+    fn transition(&mut self, p: &CarParameters, h: f64, omega: f64) -> usize {
+        self.invalidate_if_changed(p);
         let omega = if omega == 0.0 { 0.0 } else { omega }; // one key for 0.0 and -0.0
         let (h_bits, omega_bits) = (h.to_bits(), omega.to_bits());
         if let Some(i) = self
@@ -478,13 +489,7 @@ impl Propagator {
 
     /// The rate transition for `(h, omega)` ([`ramp_transition`]), cached like [`Self::transition`].
     fn ramp(&mut self, p: &CarParameters, h: f64, omega: f64) -> RampTransition {
-        if self.params != Some(*p) {
-            self.cache.clear();
-            self.next_slot = 0;
-            self.ramp_cache.clear();
-            self.ramp_next_slot = 0;
-            self.params = Some(*p);
-        }
+        self.invalidate_if_changed(p);
         let omega = if omega == 0.0 { 0.0 } else { omega };
         let (h_bits, omega_bits) = (h.to_bits(), omega.to_bits());
         if let Some(e) = self.ramp_cache.iter().find(|e| e.h_bits == h_bits && e.omega_bits == omega_bits) {

@@ -458,6 +458,7 @@ fn serialize_checks_the_buffer_size() {
 
 /// A state whose bytes were crafted with a valid checksum must still pass the range checks
 /// every fmi2SetReal applies (here R_coil = 0 and w = 5, with |w| <= 1).
+#[test]
 fn crafted_state_content_is_range_checked() {
     let i = Inst::new(raw::load("mr_damper"), "crafted-content");
     i.init(0.0, None);
@@ -465,12 +466,12 @@ fn crafted_state_content_is_range_checked() {
     let (_, _, _, p) = layout(&bytes);
     // bincode of Snapshot<MrDamper> (init(0, None)): state u32, time, start_time, stop_time
     // None (1 byte), tolerance None (1 byte), k_d, k_wa, k_wb, rho, voltage_law (u32),
-    // R_coil, w_start, v_rel, u, w, energy.
+    // R_coil, w_start, v_rel, u, v_rel_der, u_der, w, energy (fmu-damper/src/model.rs).
     let at = |field: usize| p + 22 + 8 * field + if field >= 4 { 4 } else { 0 };
     let mut body = bytes[..bytes.len() - 8].to_vec();
     assert_eq!(&body[at(4)..at(5)], &1.0f64.to_le_bytes(), "layout assumption: R_coil = 1 at field 4");
     body[at(4)..at(5)].copy_from_slice(&0.0f64.to_le_bytes());
-    body[at(8)..at(9)].copy_from_slice(&5.0f64.to_le_bytes());
+    body[at(10)..at(11)].copy_from_slice(&5.0f64.to_le_bytes());
     let bad = seal(body.clone());
     let mut slot: fmi2FMUstate = null_mut();
     let s = i.deserialize_into(&bad, &mut slot);

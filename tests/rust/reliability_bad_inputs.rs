@@ -117,7 +117,23 @@ fn next_valid(s: &Slave, phase: Phase) -> Result<(), String> {
 impl Table {
     /// A call on an instance in `phase`.
     fn call(&mut self, l: &'static Lib, input: &str, call: &str, phase: Phase, expect: Expect, f: impl FnOnce(&Slave) -> fmi2Status) {
+        self.call_after(l, input, call, phase, |_| {}, expect, f)
+    }
+
+    /// A call on an instance in `phase` after `prep` (valid calls, not judged).
+    #[allow(clippy::too_many_arguments)]
+    fn call_after(
+        &mut self,
+        l: &'static Lib,
+        input: &str,
+        call: &str,
+        phase: Phase,
+        prep: impl FnOnce(&Slave),
+        expect: Expect,
+        f: impl FnOnce(&Slave) -> fmi2Status,
+    ) {
         let s = fresh(l, phase);
+        prep(&s);
         let before = s.state_bytes();
         let from = s.rec.len();
         let st = f(&s);
@@ -494,20 +510,18 @@ fn every_bad_input_is_answered_as_documented() {
         }
         t.call(l, "communicationStepSize 5e-324 (the smallest double)", "fmi2DoStep", Phase::StepComplete, Expect::Either, |s| s.do_step(1e-3, 5e-324));
         t.call(l, "communicationStepSize 1e308", "fmi2DoStep", Phase::StepComplete, Expect::Either, |s| s.do_step(1e-3, 1e308));
-        t.call(
-            l,
-            "a step to t = 1e308, then one whose end 1e308 + 1e308 overflows (known bug F1: must be rejected)",
-            "fmi2DoStep",
-            Phase::StepComplete,
-            Expect::Either,
-            |s| {
-                let a = s.do_step(1e-3, 1e308);
-                if a != fmi2OK {
-                    return a;
-                }
-                s.do_step(s.time(), 1e308)
-            },
-        );
+        if name == "mr_damper" {
+            // (the quarter car cannot step by 1e308: its state overflows first)
+            t.call_after(
+                l,
+                "at t = 1e308, a step of 1e308 (its end overflows to inf; finding F1)",
+                "fmi2DoStep",
+                Phase::StepComplete,
+                |s| s.ok(s.do_step(1e-3, 1e308), "a step to t = 1e308"),
+                Expect::Rejected,
+                |s| s.do_step(1e308, 1e308),
+            );
+        }
         t.call(l, "fmi2DoStep in Instantiated", "fmi2DoStep", Phase::Instantiated, Expect::Rejected, |s| s.do_step(0.0, 1e-3));
         t.call(l, "fmi2Terminate in InitializationMode", "fmi2Terminate", Phase::Init, Expect::Rejected, |s| s.terminate());
         // --- logging, derivatives, status, FMU states ----------------------------------------
@@ -591,13 +605,12 @@ fn other_state(l: &'static Lib) -> Vec<u8> {
     fresh(l, Phase::StepComplete).state_bytes()
 }
 
-/// Known bug F1 (docs/reliability.md): a step whose end `currentCommunicationPoint +
-/// communicationStepSize` overflows to infinity is accepted (fmi2OK, time = inf); afterwards
-/// the communication-point check is void (any point is accepted: the tolerance is infinite) and
-/// a state taken then cannot be deserialized. Un-ignore when fixed.
+/// Finding F1 (docs/reliability.md, fixed): a step whose end `currentCommunicationPoint +
+/// communicationStepSize` overflows to infinity was accepted (fmi2OK, time = inf); afterwards
+/// the communication-point check was void (any point accepted: the tolerance is infinite) and
+/// a state taken then could not be deserialized.
 #[test]
-#[ignore = "known bug F1 (docs/reliability.md): a step to a non-finite end time is accepted"]
-fn known_bug_f1_a_step_to_a_non_finite_time_is_rejected() {
+fn f1_a_step_to_a_non_finite_time_is_rejected() {
     let s = fresh(lib("mr_damper"), Phase::StepComplete);
     s.ok(s.do_step(1e-3, 1e308), "a step to t = 1e308 (finite)");
     let st = s.do_step(1e308, 1e308);

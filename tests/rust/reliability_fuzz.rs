@@ -44,30 +44,9 @@ fn ctx(name: &str, other: &str) -> Ctx {
     Ctx::new(lib(name), lib(other))
 }
 
-/// The corpus: `*.json` files hold one sequence each (hand-kept regressions, minimized
-/// failures), `<fmu>.jsonl` one sequence per line (grown by `FUZZ_UPDATE_CORPUS=1`). Sorted; the
-/// path names the line for `.jsonl`.
+/// The kept corpus (see `harness::corpus`).
 fn corpus() -> Vec<(PathBuf, Sequence)> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(corpus_dir())
-        .map(|d| {
-            d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json" || x == "jsonl")).collect()
-        })
-        .unwrap_or_default();
-    files.sort();
-    let mut out = Vec::new();
-    for p in files {
-        let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-        if p.extension().is_some_and(|x| x == "jsonl") {
-            for (i, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-                let seq = Sequence::from_json(line).unwrap_or_else(|e| panic!("{}:{}: not a fuzz sequence: {e}", p.display(), i + 1));
-                out.push((PathBuf::from(format!("{}:{}", p.display(), i + 1)), seq));
-            }
-        } else {
-            let seq = Sequence::from_json(&text).unwrap_or_else(|e| panic!("{}: not a fuzz sequence: {e}", p.display()));
-            out.push((p, seq));
-        }
-    }
-    out
+    harness::corpus(&corpus_dir())
 }
 
 /// Rewrite `<fmu>.jsonl` with a small subset of the grown corpus (`<fmu>.jsonl` lines, the

@@ -253,6 +253,32 @@ impl Sequence {
     }
 }
 
+/// The corpus: `*.json` files hold one sequence each (hand-kept regressions, minimized
+/// failures), `<fmu>.jsonl` one sequence per line (grown by `FUZZ_UPDATE_CORPUS=1`). Sorted; the
+/// path names the line for `.jsonl`.
+pub fn corpus(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Sequence)> {
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json" || x == "jsonl")).collect()
+        })
+        .unwrap_or_default();
+    files.sort();
+    let mut out = Vec::new();
+    for p in files {
+        let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        if p.extension().is_some_and(|x| x == "jsonl") {
+            for (i, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+                let seq = Sequence::from_json(line).unwrap_or_else(|e| panic!("{}:{}: not a fuzz sequence: {e}", p.display(), i + 1));
+                out.push((std::path::PathBuf::from(format!("{}:{}", p.display(), i + 1)), seq));
+            }
+        } else {
+            let seq = Sequence::from_json(&text).unwrap_or_else(|e| panic!("{}: not a fuzz sequence: {e}", p.display()));
+            out.push((p, seq));
+        }
+    }
+    out
+}
+
 // --------------------------------------------------------------------------------------------
 // Strategies
 // --------------------------------------------------------------------------------------------
@@ -1518,17 +1544,12 @@ impl<'a> Harness<'a> {
             || !(h.is_finite() && h > 0.0)
             || (current - time).abs() > slack(current, time)
             || self.slots[s].stop.is_some_and(|stop| end > stop + slack(end, stop));
+        // A step whose end time is not finite is refused too (finding F1, fixed).
         let overflow = !reject && !end.is_finite();
         let api = self.api();
-        let want = if reject { Want::Reject } else if overflow { Want::Any } else { Want::OkOrBroken };
+        let want = if reject || overflow { Want::Reject } else { Want::OkOrBroken };
         let out = self.checked(s, "fmi2DoStep", want, false, |c| unsafe { (api.fmi2DoStep)(c, current, h, no_prior as fmi2Boolean) })?;
         if out == Out::Ok(fmi2OK) {
-            if overflow {
-                self.stats.finding(
-                    "fmi2DoStep accepted a step whose end time currentCommunicationPoint + communicationStepSize is not finite",
-                    format!("fmi2DoStep({current:e}, {h:e}) -> fmi2OK, time = {end}"),
-                );
-            }
             if current < time - slack(current, time) || !time.is_finite() {
                 self.stats.finding(
                     "fmi2DoStep accepted a communication point away from the FMU's time",

@@ -29,15 +29,17 @@ static SERIAL: Mutex<()> = Mutex::new(());
 
 const NAMES: [&str; 2] = ["mr_damper", "quarter_car"];
 
-/// Run `f` three times (the first run warms caches, lazily initialized statics and malloc's
-/// per-thread caches, which hold up to a few tens of KiB of freed chunks that `mallinfo2`
-/// counts as in use); the heap in use after the third run must not exceed the heap after the
-/// second by more than `slack` bytes. A leak of one instance per iteration would be megabytes.
-fn no_growth(what: &str, slack: usize, mut f: impl FnMut()) {
-    f();
-    f();
+/// Run `f` three times, each time in a thread of its own (so malloc's per-thread cache, whose
+/// chunks `mallinfo2` counts as in use, is flushed when the thread ends; the first run also
+/// warms lazily initialized statics); the heap in use after the third run must not exceed the
+/// heap after the second by more than `slack` bytes (8 KiB is about 2 bytes per iteration of
+/// the loops; one leaked instance per iteration would be megabytes).
+fn no_growth(what: &str, slack: usize, mut f: impl FnMut() + Send) {
+    let mut round = || std::thread::scope(|s| s.spawn(&mut f).join().expect("round panicked"));
+    round();
+    round();
     let a = heap_in_use();
-    f();
+    round();
     let b = heap_in_use();
     figure(&format!("memcheck {what}: heap in use {a} B after the second round, {b} B after the third"));
     assert!(b <= a + slack, "{what}: the heap grew by {} bytes over a further round", b.saturating_sub(a));
@@ -52,10 +54,10 @@ fn instantiate_and_free_ten_thousand_times() {
         let api = &l.api;
         let guid = CString::new(l.guid.clone()).unwrap();
         let bad_guid = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
-        let rec = Recorder::new(None);
-        let cb = callbacks(&rec);
         let iname = CString::new("loop").unwrap();
-        no_growth(&format!("{name}: 3 x {} fmi2Instantiate/fmi2FreeInstance", n.div_ceil(3)), 64 * 1024, || {
+        no_growth(&format!("{name}: 3 x {} fmi2Instantiate/fmi2FreeInstance", n.div_ceil(3)), 8 * 1024, || {
+            let rec = Recorder::new(None);
+            let cb = callbacks(&rec);
             for i in 0..n.div_ceil(3) {
                 let logging = (i % 10 == 0) as fmi2Boolean;
                 let c = unsafe { (api.fmi2Instantiate)(iname.as_ptr(), fmi2CoSimulation, guid.as_ptr(), l.resource_uri.as_ptr(), &*cb, 0, logging) };
@@ -77,9 +79,8 @@ fn instantiate_and_free_ten_thousand_times() {
                 }
                 unsafe { (api.fmi2FreeInstance)(c) };
             }
-            rec.clear();
+            assert!(rec.take_violations().is_empty());
         });
-        assert!(rec.take_violations().is_empty());
     }
 }
 
@@ -92,7 +93,7 @@ fn fmu_state_loops() {
     for name in NAMES {
         let l = lib(name);
         let input = if name == "mr_damper" { vr(name, "v_rel") } else { vr(name, "F_d") };
-        no_growth(&format!("{name}: 3 x FMU-state loops ({n} get/set/free, {n} get-in-place, {} serialize/deserialize)", n / 5), 64 * 1024, || {
+        no_growth(&format!("{name}: 3 x FMU-state loops ({n} get/set/free, {n} get-in-place, {} serialize/deserialize)", n / 5), 8 * 1024, || {
             let s = Slave::new(l, "states", false);
             s.init(0.0);
             let mut t = 0.0;
@@ -161,7 +162,7 @@ fn short_coupled_run() {
         h
     };
     let mut first = Fnv::default();
-    no_growth("coupled run of 3000 steps with debug logging on", 64 * 1024, || first = run());
+    no_growth("coupled run of 3000 steps with debug logging on", 8 * 1024, || first = run());
     assert_eq!(run(), first);
 }
 
@@ -172,17 +173,12 @@ fn fuzz_corpus_and_random_sequences() {
     use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
     let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let random: u32 = env_or("RELIABILITY_MEMCHECK_FUZZ", 60);
-    let dir = integration_tests::repo_root().join("tests").join("fuzz-corpus");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json")).collect();
-    files.sort();
+    let corpus = harness::corpus(&integration_tests::repo_root().join("tests").join("fuzz-corpus"));
+    assert!(!corpus.is_empty(), "tests/fuzz-corpus/ is empty");
     let mut stats = Stats::default();
     for (name, other) in [("mr_damper", "quarter_car"), ("quarter_car", "mr_damper")] {
         let ctx = Ctx::new(lib(name), lib(other));
-        let mut seqs: Vec<Sequence> = files
-            .iter()
-            .map(|p| Sequence::from_json(&std::fs::read_to_string(p).unwrap()).unwrap())
-            .filter(|s| s.fmu == name)
-            .collect();
+        let mut seqs: Vec<Sequence> = corpus.iter().filter(|(_, s)| s.fmu == name).map(|(_, s)| s.clone()).collect();
         let mut runner = TestRunner::new_with_rng(Config::default(), TestRng::from_seed(RngAlgorithm::ChaCha, &[7u8; 32]));
         let strat = harness::sequence(name, ctx.n_vars(), 60);
         for _ in 0..random {

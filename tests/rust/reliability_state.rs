@@ -254,11 +254,7 @@ fn other_version_bytes_with_valid_checksums_are_rejected() {
             }
         }
         v.unchanged();
-        let (known, new): (Vec<String>, Vec<String>) = accepted.into_iter().partition(|w| KNOWN_F2.contains(&w.as_str()));
-        for w in &known {
-            figure(&format!("KNOWN BUG F2 (docs/reliability.md): {name}: {w} is accepted"));
-        }
-        assert!(new.is_empty(), "{name}: bytes another version wrote were accepted: {new:?}");
+        assert!(accepted.is_empty(), "{name}: bytes another version wrote were accepted: {accepted:?}");
         cases_total += cases.len();
     }
     figure(&format!("state bytes: {cases_total} other-version / other-FMU states with valid checksums rejected"));
@@ -313,10 +309,10 @@ fn crafted_payload_values_are_rejected_or_harmless() {
             let mut slot = slot;
             s.free_state(&mut slot);
             if p[0..4] == 7u32.to_le_bytes() {
-                // The state-machine tag of Fatal (bincode: the first u32 of the payload): known
-                // bug F3, an instance restored from it could never be reset or freed; shown by
-                // known_bug_f3_a_state_cannot_restore_the_fatal_state, not restored here.
-                fatal.push(format!("{name}: {what}: accepted (the Fatal tag); fmi2SetFMUstate would leave an instance in Fatal: not allowed in state Fatal"));
+                // The state-machine tag of Fatal (bincode: the first u32 of the payload): an
+                // instance restored from it could never be reset or freed (finding F3), so it is
+                // not restored here; f3_a_state_cannot_restore_the_fatal_state shows it.
+                fatal.push(format!("{name}: {what}: accepted (the Fatal tag)"));
                 continue;
             }
             // Accepted: restored into a fresh instance, it must still answer cleanly.
@@ -356,21 +352,14 @@ fn crafted_payload_values_are_rejected_or_harmless() {
     for e in &accepted_examples {
         figure(&format!("finding: accepted crafted state gives non-finite outputs: {e}"));
     }
-    let (known, new): (Vec<String>, Vec<String>) = fatal.into_iter().partition(|m| m.contains("not allowed in state Fatal"));
-    for m in &known {
-        figure(&format!("KNOWN BUG F3 (docs/reliability.md): {m}"));
-    }
-    assert!(new.is_empty(), "crafted states leave the instance in a state it cannot leave:\n{}", new.join("\n"));
+    assert!(fatal.is_empty(), "crafted states leave the instance in a state it cannot leave:\n{}", fatal.join("\n"));
 }
 
-/// Known bug F2 (docs/reliability.md): bincode 1 `deserialize` allows trailing bytes, so a
-/// payload with extra bytes inside a consistent length and a valid checksum (what a newer
-/// build would write without bumping the format version) is accepted. Un-ignore when fixed.
-const KNOWN_F2: [&str; 2] = ["the layout of a newer build (one f64 more)", "the layout of a newer build (one byte more)"];
-
+/// Finding F2 (docs/reliability.md, fixed): bincode 1 `deserialize` allowed trailing bytes, so
+/// a payload with extra bytes inside a consistent length and a valid checksum (what a newer
+/// build would write without bumping the format version) was accepted.
 #[test]
-#[ignore = "known bug F2 (docs/reliability.md): trailing payload bytes are accepted"]
-fn known_bug_f2_trailing_payload_bytes_are_rejected() {
+fn f2_trailing_payload_bytes_are_rejected() {
     for name in NAMES {
         let (_src, bytes) = source(name);
         let l = layout(&bytes);
@@ -383,13 +372,12 @@ fn known_bug_f2_trailing_payload_bytes_are_rejected() {
     }
 }
 
-/// Known bug F3 (docs/reliability.md): the state-machine state inside the payload is not
-/// checked, so crafted bytes (valid checksum) with the tag of Fatal restore an instance into
+/// Finding F3 (docs/reliability.md, fixed): the state-machine state inside the payload was not
+/// checked, so crafted bytes (valid checksum) with the tag of Fatal restored an instance into
 /// Fatal, where every call, fmi2Reset and fmi2FreeInstance included, is refused: the instance
-/// can never be used or freed again. Un-ignore when fixed.
+/// could never be used or freed again.
 #[test]
-#[ignore = "known bug F3 (docs/reliability.md): a crafted state can put the instance in Fatal"]
-fn known_bug_f3_a_state_cannot_restore_the_fatal_state() {
+fn f3_a_state_cannot_restore_the_fatal_state() {
     for name in NAMES {
         let (_src, bytes) = source(name);
         let l = layout(&bytes);
