@@ -408,39 +408,10 @@ pub fn vr(fmu: &str, var: &str) -> u32 {
 // Memory
 // --------------------------------------------------------------------------------------------
 
-#[repr(C)]
-#[derive(Default)]
-struct Mallinfo2 {
-    arena: usize,
-    ordblks: usize,
-    smblks: usize,
-    hblks: usize,
-    hblkhd: usize,
-    usmblks: usize,
-    fsmblks: usize,
-    uordblks: usize,
-    fordblks: usize,
-    keepcost: usize,
-}
-
-unsafe extern "C" {
-    fn mallinfo2() -> Mallinfo2;
-}
-
-/// Bytes of heap memory in use by this process (glibc `mallinfo2`: allocated chunks of every
-/// arena plus mmapped chunks). The FMUs allocate through Rust's `System` allocator, i.e. this
-/// same malloc.
-pub fn heap_in_use() -> usize {
-    // SAFETY: plain glibc call (glibc >= 2.33; Debian 12 has 2.36).
-    let m = unsafe { mallinfo2() };
-    m.uordblks + m.hblkhd
-}
-
-/// Resident set size of this process [bytes] (`/proc/self/statm`, resident pages * 4096).
-pub fn rss_bytes() -> usize {
-    let s = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
-    s.split_whitespace().nth(1).and_then(|p| p.parse::<usize>().ok()).unwrap_or(0) * 4096
-}
+/// Heap in use (glibc `mallinfo2`) and resident set size: the same measurement the benchmarks
+/// use, from the master crate.
+#[allow(unused_imports)] // each test binary uses what it needs
+pub use fmu_master::bench::{heap_in_use, rss_bytes};
 
 // --------------------------------------------------------------------------------------------
 // Deterministic numbers and hashes
