@@ -1,0 +1,161 @@
+"""Run a validated sweep: serially in this process, on a Dask ``LocalCluster`` or on the Dask
+scheduler at an address; a progress bar (runs done, rate, time left); results saved per
+finished task so an interrupted sweep resumes where it stopped.
+
+The runs are cut into chunks of ``chunk`` consecutive run ids; one Dask task executes one chunk
+(:func:`runner.execute_chunk`) and returns its rows, which this process (the client) writes
+to the store as tasks complete. Dask reschedules the tasks of a worker that dies; the client
+receives one result per task, and the store refuses a run written twice, so nothing is lost
+or duplicated. This package is sent to the workers with ``Client.upload_file`` (a zip), so a
+remote cluster needs only the same Python packages, the ``fmu-master`` binary and the system
+files at the same paths (a shared file system).
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+from tqdm import tqdm
+
+from . import runner
+from .store import Store
+
+PACKAGE = Path(__file__).resolve().parent
+
+
+def _chunks(todo: list[tuple[int, dict]], size: int):
+    for k in range(0, len(todo), size):
+        yield todo[k:k + size]
+
+
+def _package_zip(tmp: Path) -> Path:
+    z = tmp / "sweeps.zip"
+    with zipfile.ZipFile(z, "w") as f:
+        for p in sorted(PACKAGE.glob("*.py")):
+            f.write(p, f"sweeps/{p.name}")
+    return z
+
+
+@contextlib.contextmanager
+def dask_client(workers: int | None, scheduler: str | None):
+    """A client of ``scheduler``, else of a new LocalCluster with ``workers`` single-threaded
+    worker processes (default: one per core)."""
+    from distributed import Client, LocalCluster
+    if scheduler:
+        with Client(scheduler) as c:
+            yield c
+        return
+    n = workers or os.cpu_count() or 1
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as c:
+        yield c
+
+
+def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | None = None,
+        scheduler: str | None = None, client=None, resume: bool = False, chunk: int = 1,
+        progress: bool = True, log=print) -> dict:
+    """Execute every unfinished run of ``spec`` and assemble ``OUT/results.parquet``; returns
+    the session's summary (also written to ``OUT/sweep.json``)."""
+    if chunk < 1:
+        raise ValueError("chunk must be >= 1")
+    if not Path(master).is_file():
+        raise FileNotFoundError(f"fmu-master not found at {master}: cargo build --release -p fmu-master")
+    store = Store(out, spec, resume)
+    params = dict(spec.runs())
+    done = store.finished()
+    todo = [(i, p) for i, p in params.items() if i not in done]
+    job = runner.Job.from_spec(spec, str(Path(master).resolve()))
+    tasks = list(_chunks(todo, chunk))
+    mode = "serial" if serial else (f"scheduler {scheduler}" if scheduler else ("client" if client else f"LocalCluster"))
+    log(f"sweep {spec.name}: {spec.n_runs} runs, {len(done)} already finished, {len(todo)} to run "
+        f"({len(tasks)} tasks of <= {chunk}), {mode}")
+    bar = tqdm(total=len(todo), unit="run", desc=spec.name, file=sys.stderr, disable=not progress, mininterval=0.5,
+               smoothing=0.1)
+    stats = {"executed": 0, "failed": 0, "run_s": 0.0, "lost": 0}
+    n_workers = 1
+
+    def save(rows):
+        store.write(rows)
+        stats["executed"] += len(rows)
+        stats["failed"] += sum(r["status"] != "ok" for r in rows)
+        stats["run_s"] += sum(r.get("wall_s", 0.0) for r in rows)
+        bar.update(len(rows))
+
+    t0 = time.perf_counter()
+    interrupted = False
+    try:
+        if serial:
+            for c in tasks:
+                save(_timed_chunk(job, c))
+        elif tasks:
+            with contextlib.ExitStack() as stack:
+                if client is None:
+                    client = stack.enter_context(dask_client(workers, scheduler))
+                with tempfile.TemporaryDirectory() as tmp:
+                    client.upload_file(str(_package_zip(Path(tmp))), load=True)
+                n_workers = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
+                n_workers = _total_threads(client) or n_workers
+                from distributed import as_completed
+                futures = [client.submit(_timed_chunk, job, c, key=f"sweep-{spec.digest()}-{c[0][0]}", retries=0)
+                           for c in tasks]
+                try:
+                    for f in as_completed(futures):
+                        try:
+                            rows = f.result()
+                        except Exception as e:  # the engine lost the task (e.g. KilledWorker too often)
+                            stats["lost"] += 1
+                            log(f"task {f.key} lost: {type(e).__name__}: {e} (its runs are retried on --resume)")
+                        else:
+                            save(rows)
+                        f.release()
+                except BaseException:
+                    client.cancel(futures)
+                    raise
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+    wall = time.perf_counter() - t0
+    summary = {"name": spec.name, "runs": spec.n_runs, "finished_before": len(done), "executed": stats["executed"],
+               "failed": stats["failed"], "lost_tasks": stats["lost"], "mode": mode if not serial else "serial",
+               "workers": 1 if serial else n_workers, "chunk": chunk, "wall_s": wall,
+               "runs_per_s": stats["executed"] / wall if wall > 0 and stats["executed"] else None,
+               "mean_run_s": stats["run_s"] / stats["executed"] if stats["executed"] else None,
+               # worker-seconds per run beyond the run itself: scheduling, transfer, idle workers
+               "engine_overhead_s_per_run": ((wall * (1 if serial else n_workers) - stats["run_s"]) / stats["executed"]
+                                             if stats["executed"] else None),
+               "interrupted": interrupted}
+    if interrupted or stats["lost"]:
+        log(f"sweep {spec.name}: stopped with {len(done) + stats['executed']} of {spec.n_runs} runs saved in {out}: "
+            f"run again with --resume to finish")
+    else:
+        summary["results"] = str(store.assemble(params))
+        log(f"sweep {spec.name}: {stats['executed']} runs in {wall:.1f} s ({summary['runs_per_s'] or 0:.1f} runs/s), "
+            f"{stats['failed']} failed -> {summary['results']}")
+    (Path(out) / "sweep.json").write_text(json.dumps(summary, indent=1) + "\n")
+    if interrupted:
+        raise KeyboardInterrupt
+    return summary
+
+
+def _total_threads(client) -> int:
+    info = client.scheduler_info(n_workers=-1)["workers"]
+    return sum(w.get("nthreads", 1) for w in info.values())
+
+
+def _timed_chunk(job, runs):
+    """:func:`runner.execute_chunk` with each run's wall time (for the engine's overhead)."""
+    rows = []
+    for i, p in runs:
+        t = time.perf_counter()
+        row = runner.execute(job, i, p)
+        row["wall_s"] = time.perf_counter() - t
+        rows.append(row)
+    return rows

@@ -1,0 +1,125 @@
+"""One sweep run: ``fmu-master simulate`` in a subprocess, its CSV turned into metrics.
+
+:func:`execute_chunk` is what a Dask task (or the serial loop) calls: it runs each
+``(run_id, params)`` of the chunk with the same :class:`Job` and returns one row per run. A run
+that fails (the master rejects a parameter, an FMU reports a non-finite state, a metric fails,
+the process dies) becomes a row with ``status = "failed"`` and the error text; it never raises,
+so one bad run does not stop a sweep. Nothing here depends on where or in which order runs
+execute: a row is a pure function of the job and the run's parameters.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import metrics as metric_registry
+
+
+@dataclass(frozen=True)
+class Job:
+    master: str                       # path of the fmu-master binary
+    system_args: tuple[str, ...]
+    start: float
+    stop: float
+    step: float
+    interpolation: str
+    parameters: tuple[tuple[str, object], ...]
+    record: tuple[str, ...]
+    metrics: tuple[tuple[str, tuple[tuple[str, object], ...]], ...]   # (name, ((option, value), ...))
+    timeseries: bool
+    timeout_s: float = 600.0
+
+    @staticmethod
+    def from_spec(spec, master: str) -> "Job":
+        return Job(master=str(master), system_args=tuple(spec.system_args), start=spec.start, stop=spec.stop,
+                   step=spec.step, interpolation=spec.interpolation, parameters=tuple(spec.parameters.items()),
+                   record=tuple(spec.record), metrics=tuple((n, tuple(m.items())) for n, m in spec.metrics.items()),
+                   timeseries=spec.timeseries)
+
+
+def text(x) -> str:
+    """A parameter value as the master parses it: shortest round-trip for Reals (the same bits)."""
+    if isinstance(x, bool):
+        return "true" if x else "false"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    return repr(float(x))
+
+
+def command(job: Job, params: dict, csv: Path) -> list[str]:
+    cmd = [job.master, "simulate", *job.system_args, "--start", text(job.start), "--stop", text(job.stop),
+           "--step", text(job.step), "--interpolation", job.interpolation, "--record", ",".join(job.record),
+           "--output", str(csv), "--quiet"]
+    for n, v in list(job.parameters) + list(params.items()):
+        cmd += ["--param", f"{n}={text(v)}"]
+    return cmd
+
+
+def _error_text(stderr: str, rc: int) -> str:
+    lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
+    keep = [ln for ln in lines if "ERROR" in ln or "error:" in ln] or lines[-3:]
+    return " | ".join(keep) if keep else f"fmu-master exited with status {rc} and no message"
+
+
+def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
+    return header, data
+
+
+def execute(job: Job, run_id: int, params: dict) -> dict:
+    """Run one simulation; the row: ``run``, ``status``, ``error``, metrics, optional series."""
+    row = {"run": int(run_id), "status": "ok", "error": None, "metrics": {}, "series": None}
+    with tempfile.TemporaryDirectory(prefix="sweep-run-") as d:
+        csv = Path(d) / "out.csv"
+        try:
+            r = subprocess.run(command(job, params, csv), capture_output=True, text=True, timeout=job.timeout_s,
+                               stdin=subprocess.DEVNULL)
+        except subprocess.TimeoutExpired:
+            return {**row, "status": "failed", "error": f"fmu-master did not finish within {job.timeout_s} s"}
+        except OSError as e:
+            return {**row, "status": "failed", "error": f"cannot start {job.master}: {e}"}
+        if r.returncode != 0:
+            return {**row, "status": "failed", "error": _error_text(r.stderr, r.returncode)}
+        try:
+            header, data = read_csv(csv)
+        except (OSError, ValueError) as e:
+            return {**row, "status": "failed", "error": f"cannot read the master's CSV: {e}"}
+    cols = {h: data[:, k] for k, h in enumerate(header)}
+    for name in header[1:]:
+        bad = np.nonzero(~np.isfinite(cols[name]))[0]
+        if bad.size:
+            return {**row, "status": "failed", "error": f"non-finite {name} = {cols[name][bad[0]]} at t = {cols['time'][bad[0]]}"}
+    t = cols["time"]
+    for name, opts in job.metrics:
+        opts = dict(opts)
+        m = metric_registry.REGISTRY[opts.pop("kind")]
+        try:
+            value = float(m.fn(t, cols, **opts))
+        except Exception as e:  # a metric's failure is this run's failure, not the sweep's
+            return {**row, "metrics": {}, "status": "failed", "error": f"metric {name}: {type(e).__name__}: {e}"}
+        if not np.isfinite(value):
+            return {**row, "metrics": {}, "status": "failed", "error": f"metric {name} is not finite ({value})"}
+        row["metrics"][name] = value
+    if job.timeseries:
+        row["series"] = {h: cols[h] for h in header}
+    return row
+
+
+def execute_chunk(job: Job, runs: list[tuple[int, dict]]) -> list[dict]:
+    """What one task does: every run of the chunk, in order; one row each."""
+    return [execute(job, i, p) for i, p in runs]
+
+
+def default_master(root: Path) -> Path:
+    """``$FMU_MASTER``, else ``$CARGO_TARGET_DIR`` or ``<root>/target``, then ``release/fmu-master``."""
+    if os.environ.get("FMU_MASTER"):
+        return Path(os.environ["FMU_MASTER"])
+    target = Path(os.environ.get("CARGO_TARGET_DIR", root / "target"))
+    return target / "release" / "fmu-master"

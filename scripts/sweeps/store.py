@@ -1,0 +1,111 @@
+"""Where a sweep keeps its results: one part file per finished task, the final Parquet.
+
+``OUT/manifest.json``   the spec's digest, the number of runs, axes and metrics
+``OUT/parts/*.json``    the rows of one finished task (written atomically: temp + rename), the
+                        unit of resume: a restarted sweep skips every run found here
+``OUT/timeseries/run_<id>.parquet``  with ``output.timeseries``: the run's recorded columns
+``OUT/results.parquet`` every run, sorted by run id, once all are finished: ``run``,
+                        ``status`` ("ok" / "failed"), ``error``, the axes, the metrics (null
+                        for a failed run). Built from the parts alone, so it is the same bits
+                        however the runs were scheduled.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+
+class StoreError(RuntimeError):
+    pass
+
+
+ARROW = {"Real": pa.float64(), "Integer": pa.int64(), "Enumeration": pa.int64(), "Boolean": pa.bool_()}
+
+
+class Store:
+    def __init__(self, out: Path, spec, resume: bool):
+        self.out = Path(out)
+        self.spec = spec
+        self.parts = self.out / "parts"
+        self.series = self.out / "timeseries"
+        manifest = {"name": spec.name, "digest": spec.digest(), "runs": spec.n_runs, "axes": spec.axes(),
+                    "metrics": list(spec.metrics), "spec": str(spec.path)}
+        mpath = self.out / "manifest.json"
+        if mpath.exists():
+            old = json.loads(mpath.read_text())
+            if not resume:
+                raise StoreError(f"{self.out} already holds a sweep ({old.get('name')}): give --resume to continue it, "
+                                 f"or another --out")
+            if old.get("digest") != manifest["digest"]:
+                raise StoreError(f"{self.out}: the spec or the system files changed since this sweep started "
+                                 f"(digest {old.get('digest')} -> {manifest['digest']}): cannot resume, use another --out")
+        self.parts.mkdir(parents=True, exist_ok=True)
+        if spec.timeseries:
+            self.series.mkdir(exist_ok=True)
+        _atomic_write(mpath, json.dumps(manifest, indent=1) + "\n")
+
+    def finished(self) -> set[int]:
+        done: set[int] = set()
+        for p in sorted(self.parts.glob("*.json")):
+            for row in json.loads(p.read_text()):
+                if row["run"] in done:
+                    raise StoreError(f"run {row['run']} appears twice in {self.parts}")
+                done.add(row["run"])
+        return done
+
+    def write(self, rows: list[dict]) -> None:
+        """Save one finished task's rows (and time series); refuses to save a run twice."""
+        first, last = rows[0]["run"], rows[-1]["run"]
+        path = self.parts / f"runs_{first:09d}-{last:09d}.json"
+        for row in rows:
+            if row.get("series") is not None:
+                t = pa.table({k: pa.array(v) for k, v in row["series"].items()})
+                tmp = self.series / f".run_{row['run']:09d}.parquet.tmp"
+                pq.write_table(t, tmp)
+                os.replace(tmp, self.series / f"run_{row['run']:09d}.parquet")
+        clean = [{k: v for k, v in r.items() if k != "series"} for r in rows]
+        if path.exists():
+            raise StoreError(f"{path} exists: runs {first}..{last} finished twice")
+        _atomic_write(path, json.dumps(clean, allow_nan=True))
+
+    def assemble(self, params: dict[int, dict]) -> Path:
+        """Write ``results.parquet`` from the parts (every run exactly once)."""
+        rows: dict[int, dict] = {}
+        for p in sorted(self.parts.glob("*.json")):
+            for row in json.loads(p.read_text()):
+                if row["run"] in rows:
+                    raise StoreError(f"run {row['run']} appears twice in {self.parts}")
+                rows[row["run"]] = row
+        missing = sorted(set(params) - set(rows))
+        if missing:
+            raise StoreError(f"{len(missing)} runs not finished (first: {missing[:5]}): run again with --resume")
+        ids = sorted(rows)
+        spec = self.spec
+        cols = {"run": pa.array(ids, pa.int64()),
+                "status": pa.array([rows[i]["status"] for i in ids], pa.string()),
+                "error": pa.array([rows[i]["error"] for i in ids], pa.string())}
+        for a in spec.axes():
+            inst, var = a.split(".", 1)
+            typ = ARROW[spec.instances[inst][var].type]
+            cols[a] = pa.array([params[i][a] for i in ids], typ)
+        for m in spec.metrics:
+            cols[m] = pa.array([rows[i]["metrics"].get(m) for i in ids], pa.float64())
+        table = pa.table(cols)
+        out = self.out / "results.parquet"
+        tmp = self.out / ".results.parquet.tmp"
+        pq.write_table(table, tmp, compression="zstd")
+        os.replace(tmp, out)
+        return out
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
