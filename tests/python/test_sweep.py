@@ -1,0 +1,277 @@
+"""Parameter sweeps on Dask (scripts/sweep.py, scripts/sweeps/, docs/sweeps.md).
+
+* the spec is validated before anything runs, each message naming the bad field;
+* a failed run (a parameter the FMU rejects, a non-finite state) is recorded with its error and
+  the sweep goes on;
+* a 200-run sweep on a LocalCluster of 2 workers gives the serial run's results.parquet, bit
+  for bit (same file bytes);
+* an interrupted sweep (SIGINT of the CLI) resumes without redoing a finished run;
+* a worker killed (SIGKILL) mid-sweep loses and duplicates nothing.
+
+Short runs (0.5 s at 1 ms) keep this file at about a minute on 2 cores. Nothing is timed.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from conftest import ROOT
+
+from sweeps import engine, runner
+from sweeps.spec import SpecError, load, validate
+
+SSP = ROOT / "dist" / "quarter_car_mr_damper.ssp"
+SWEEP = ROOT / "scripts" / "sweep.py"
+
+# 10 x 20 = 200 runs: a grid over the coil voltage, a seeded random sample of damper parameters
+BASE = {
+    "name": "t200",
+    "seed": 7,
+    "system": {"ssp": str(SSP)},
+    "simulation": {"stop": 0.5, "step": 1e-3},
+    "parameters": {"car.road": 1, "car.bump_start": 0.05},
+    "grid": {"damper.u": [0.2 * k for k in range(10)]},
+    "random": {"samples": 20, "damper.rho": {"uniform": [500.0, 2000.0]}, "car.m_b": {"normal": [342.0, 20.0]}},
+    "metrics": {"z_b_peak": {"kind": "peak", "column": "car.z_b"}, "a_b_rms": {"kind": "rms", "column": "car.a_b"},
+                "z_b_settling": {"kind": "settling_time", "column": "car.z_b"}},
+}
+
+
+def _write(tmp_path: Path, raw: dict, name="spec.toml") -> Path:
+    """A spec file (TOML written by hand: the stdlib reads TOML but does not write it)."""
+    def val(x):
+        if isinstance(x, bool):
+            return "true" if x else "false"
+        if isinstance(x, str):
+            return json.dumps(x)
+        if isinstance(x, float):
+            return repr(x)
+        if isinstance(x, list):
+            return "[" + ", ".join(val(v) for v in x) + "]"
+        if isinstance(x, dict):
+            return "{ " + ", ".join(f"{json.dumps(k)} = {val(v)}" for k, v in x.items()) + " }"
+        return str(x)
+    lines = [f"{k} = {val(v)}" for k, v in raw.items() if not isinstance(v, dict)]
+    for k, v in raw.items():
+        if isinstance(v, dict):
+            lines.append(f"[{k}]")
+            lines += [f"{json.dumps(kk)} = {val(vv)}" for kk, vv in v.items()]
+    p = tmp_path / name
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+@pytest.fixture(scope="module")
+def master() -> Path:
+    r = subprocess.run(["cargo", "build", "--release", "-p", "fmu-master", "--bin", "fmu-master"],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+    exe = runner.default_master(ROOT)
+    assert exe.is_file()
+    return exe
+
+
+@pytest.fixture(scope="module")
+def spec200(tmp_path_factory):
+    if not SSP.is_file():
+        pytest.fail(f"{SSP} is missing: ./scripts/build")
+    return _write(tmp_path_factory.mktemp("spec"), BASE)
+
+
+@pytest.fixture(scope="module")
+def serial200(spec200, master, tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    s = engine.run(load(spec200), out, master=master, serial=True, progress=False, log=lambda m: None)
+    assert s["executed"] == 200 and s["failed"] == 0
+    return out / "results.parquet"
+
+
+def _same_results(a: Path, b: Path):
+    ta, tb = pq.read_table(a), pq.read_table(b)
+    assert ta.column_names == tb.column_names
+    assert ta.num_rows == tb.num_rows == 200
+    assert ta.column("run").to_pylist() == list(range(200))
+    for c in ta.column_names:
+        x, y = ta.column(c).to_numpy(zero_copy_only=False), tb.column(c).to_numpy(zero_copy_only=False)
+        if x.dtype == np.float64:
+            assert np.array_equal(x.view(np.uint64), y.view(np.uint64)), c   # bit for bit
+        else:
+            assert list(x) == list(y), c
+    assert a.read_bytes() == b.read_bytes()
+
+
+# --- validation ----------------------------------------------------------------------------------
+
+def _mutate(path, value):
+    raw = copy.deepcopy(BASE)
+    d = raw
+    for k in path[:-1]:
+        d = d[k]
+    if value is KeyError:
+        del d[path[-1]]
+    else:
+        d[path[-1]] = value
+    return raw
+
+
+BAD = [
+    (("grid", "damper.uu"), [1.0], 'grid."damper.uu"', "no variable `uu`"),
+    (("grid", "brake.u"), [1.0], 'grid."brake.u"', "no instance `brake`"),
+    (("grid", "damper.F"), [1.0], 'grid."damper.F"', "not a parameter or input"),
+    (("grid", "damper.u"), [], 'grid."damper.u"', "non-empty list"),
+    (("grid", "damper.u"), [1.0, "x"], 'grid."damper.u"[1]', "finite number"),
+    (("parameters", "car.road"), 1.5, 'parameters."car.road"', "Integer"),
+    (("random", "damper.rho"), {"uniform": [2.0, 1.0]}, 'random."damper.rho".uniform', "a < b"),
+    (("random", "damper.rho"), {"gauss": [2.0, 1.0]}, 'random."damper.rho"', "one of"),
+    (("random", "samples"), 0, "random.samples", ">= 1"),
+    (("seed",), KeyError, "seed", "missing"),
+    (("simulation", "step"), -1e-3, "simulation.step", "> 0"),
+    (("simulation", "stop"), KeyError, "simulation.stop", "missing"),
+    (("simulation", "interpolation"), "cubic", "simulation.interpolation", "zoh or ramp"),
+    (("metrics", "z_b_peak"), {"kind": "peek", "column": "car.z_b"}, "metrics.z_b_peak.kind", "unknown metric `peek`"),
+    (("metrics", "z_b_peak"), {"kind": "peak", "column": "car.zz"}, "metrics.z_b_peak.column", "no variable `zz`"),
+    (("metrics", "z_b_peak"), {"kind": "peak", "colum": "car.z_b"}, "metrics.z_b_peak.colum", "unknown field"),
+    (("system", "ssp"), "dist/nothing.ssp", "system.ssp", "not found"),
+    (("simulaton",), {}, "simulaton", "unknown field"),
+]
+
+
+@pytest.mark.parametrize("path,value,field,words", BAD, ids=[b[2] + ":" + b[3] for b in BAD])
+def test_a_bad_spec_is_rejected_naming_the_field(tmp_path, path, value, field, words):
+    with pytest.raises(SpecError) as e:
+        validate(_mutate(path, value), tmp_path / "s.toml")
+    msg = str(e.value)
+    assert msg.startswith(field + ":"), msg
+    assert words in msg, msg
+
+
+def test_the_cli_validates_before_running_anything(tmp_path):
+    p = _write(tmp_path, _mutate(("grid", "damper.uu"), [1.0]))
+    r = subprocess.run([sys.executable, str(SWEEP), str(p), "--out", str(tmp_path / "o"), "--serial"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 2
+    assert 'grid."damper.uu": instance `damper` has no variable `uu`' in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_shipped_example_is_valid():
+    s = load(ROOT / "studies" / "sweeps" / "example.toml")
+    assert 50 <= s.n_runs <= 200
+
+
+def test_runs_are_a_pure_function_of_seed_and_index(spec200):
+    s = load(spec200)
+    runs = dict(s.runs())
+    assert len(runs) == 200 and len({json.dumps(p, sort_keys=True) for p in runs.values()}) == 200
+    again = dict(load(spec200).runs())
+    assert runs == again
+    raw = copy.deepcopy(BASE)
+    raw["seed"] = 8
+    other = dict(validate(raw, spec200).runs())
+    assert other[0]["damper.u"] == runs[0]["damper.u"] and other[0]["damper.rho"] != runs[0]["damper.rho"]
+
+
+# --- failures --------------------------------------------------------------------------------------
+
+def test_a_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path, master):
+    raw = copy.deepcopy(BASE)
+    del raw["random"]
+    raw["grid"] = {"damper.rho": [1000.0, -1.0, 500.0], "car.k": [12500.0, 1e308]}
+    s = engine.run(validate(raw, tmp_path / "s.toml"), tmp_path / "o", master=master, serial=True, progress=False,
+                   log=lambda m: None)
+    assert s["executed"] == 6 and s["failed"] == 4   # rho = -1 (2 runs), k = 1e308 (2 more)
+    t = pq.read_table(tmp_path / "o" / "results.parquet").to_pylist()
+    by = {(r["damper.rho"], r["car.k"]): r for r in t}
+    assert by[(-1.0, 12500.0)]["status"] == "failed"
+    assert "rho" in by[(-1.0, 12500.0)]["error"] and "-1" in by[(-1.0, 12500.0)]["error"]
+    assert by[(1000.0, 1e308)]["status"] == "failed" and "non-finite state" in by[(1000.0, 1e308)]["error"]
+    for key in [(1000.0, 12500.0), (500.0, 12500.0)]:
+        r = by[key]
+        assert r["status"] == "ok" and r["error"] is None and r["z_b_peak"] > 0.01
+    assert by[(-1.0, 12500.0)]["z_b_peak"] is None
+
+
+# --- Dask --------------------------------------------------------------------------------------------
+
+def test_two_workers_give_the_serial_results_bit_for_bit(spec200, serial200, master, tmp_path):
+    s = engine.run(load(spec200), tmp_path / "o", master=master, workers=2, progress=False, log=lambda m: None)
+    assert s["executed"] == 200 and s["workers"] == 2 and s["lost_tasks"] == 0
+    _same_results(serial200, tmp_path / "o" / "results.parquet")
+
+
+def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(spec200, serial200, master, tmp_path):
+    out = tmp_path / "o"
+    cmd = [sys.executable, str(SWEEP), str(spec200), "--out", str(out), "--workers", "2", "--master", str(master)]
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    deadline = time.monotonic() + 120
+    while len(list((out / "parts").glob("*.json"))) < 40 and p.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert p.poll() is None, "the sweep finished before it could be interrupted"
+    p.send_signal(signal.SIGINT)
+    err = p.communicate(timeout=120)[1]
+    assert p.returncode == 130, err[-2000:]
+    assert "--resume" in err
+    assert not (out / "results.parquet").exists()
+    first = json.loads((out / "sweep.json").read_text())
+    assert first["interrupted"] and 40 <= first["executed"] < 200
+    before = {q.name: (q.stat().st_ino, q.stat().st_mtime_ns) for q in (out / "parts").glob("*.json")}
+    done = len(before)
+    # without --resume the output directory is refused
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 2 and "--resume" in r.stderr
+    r = subprocess.run(cmd + ["--resume", "--no-progress"], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]
+    second = json.loads((out / "sweep.json").read_text())
+    assert second["finished_before"] == done and second["executed"] == 200 - done      # nothing redone
+    after = {q.name: (q.stat().st_ino, q.stat().st_mtime_ns) for q in (out / "parts").glob("*.json")}
+    assert all(after[k] == v for k, v in before.items())                              # parts untouched
+    assert len(after) == 200
+    _same_results(serial200, out / "results.parquet")
+
+
+def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(spec200, serial200, master, tmp_path):
+    from distributed import Client, LocalCluster
+    import logging
+    out = tmp_path / "o"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
+        pids = client.run(os.getpid)
+        result = {}
+
+        def sweep():
+            try:
+                result["summary"] = engine.run(load(spec200), out, master=master, client=client, progress=False,
+                                               log=lambda m: None)
+            except BaseException as e:  # reported below
+                result["error"] = e
+
+        th = threading.Thread(target=sweep)
+        th.start()
+        deadline = time.monotonic() + 120
+        while len(list((out / "parts").glob("*.json"))) < 50 and th.is_alive() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert th.is_alive(), "the sweep finished before a worker could be killed"
+        victim = sorted(pids.values())[0]
+        os.kill(victim, signal.SIGKILL)
+        killed_at = len(list((out / "parts").glob("*.json")))
+        th.join(timeout=300)
+        assert not th.is_alive()
+        assert "error" not in result, result.get("error")
+        assert victim not in client.run(os.getpid).values()       # the worker did die (the nanny restarted it)
+    s = result["summary"]
+    assert killed_at < 200
+    assert s["executed"] == 200 and s["lost_tasks"] == 0 and s["failed"] == 0
+    ids = [r["run"] for q in (out / "parts").glob("*.json") for r in json.loads(q.read_text())]
+    assert sorted(ids) == list(range(200))                        # every run exactly once
+    _same_results(serial200, out / "results.parquet")
