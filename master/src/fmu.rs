@@ -71,6 +71,36 @@ pub fn unzip(archive: &Path, dir: &Path) -> Result<(), Error> {
     z.extract(dir).map_err(|e| err(format!("cannot unzip {}: {e}", archive.display())))
 }
 
+/// Unzip only the files of the zip archive `reader` (called `archive` in messages) whose entry
+/// names `keep` accepts into `dir` (a master needs `modelDescription.xml`, its platform's binary
+/// and `resources/`, not the other platforms' binaries or the documentation: a third of the
+/// bytes, for every run of a sweep). Entry names that would leave `dir` (`..`, absolute paths)
+/// are an error.
+pub fn unzip_only<R: std::io::Read + std::io::Seek>(archive: &Path, reader: R, dir: &Path, keep: impl Fn(&str) -> bool) -> Result<(), Error> {
+    let bad = |e: &dyn std::fmt::Display| err(format!("cannot unzip {}: {e}", archive.display()));
+    let mut z = zip::ZipArchive::new(reader).map_err(|e| err(format!("{} is not a zip archive: {e}", archive.display())))?;
+    for i in 0..z.len() {
+        let mut e = z.by_index(i).map_err(|e| bad(&e))?;
+        let name = e.name().map_err(|x| bad(&x))?.into_owned();
+        if e.is_dir() || !keep(&name) {
+            continue;
+        }
+        let rel = e.enclosed_name().ok_or_else(|| bad(&format!("entry `{name}` points outside the archive's folder")))?;
+        let out = dir.join(rel);
+        if let Some(parent) = out.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| bad(&e))?;
+        }
+        let mut w = std::fs::File::create(&out).map_err(|e| bad(&e))?;
+        std::io::copy(&mut e, &mut w).map_err(|e| bad(&e))?;
+    }
+    Ok(())
+}
+
+/// The entries of an `.fmu` that this master uses: see [`unzip_only`].
+pub fn fmu_entry_needed(name: &str) -> bool {
+    name == "modelDescription.xml" || name.starts_with("resources/") || name.strip_prefix("binaries/").and_then(|r| r.strip_prefix(BINARY_DIR)).is_some_and(|r| r.starts_with('/'))
+}
+
 /// The platform folder of the FMU binaries this master loads (`binaries/<BINARY_DIR>/`).
 #[cfg(windows)]
 pub const BINARY_DIR: &str = "win64";
@@ -103,8 +133,15 @@ impl Fmu {
     /// Extract and open the `.fmu` at `path`.
     pub fn load(path: impl AsRef<Path>) -> Result<Arc<Fmu>, Error> {
         let path = path.as_ref().to_path_buf();
+        let f = std::fs::File::open(&path).map_err(|e| err(format!("cannot open {}: {e}", path.display())))?;
+        Self::load_archive(path, std::io::BufReader::new(f))
+    }
+
+    /// Extract and open the `.fmu` read from `archive` (e.g. the bytes of an FMU inside an
+    /// `.ssp`, without writing the `.fmu` itself to disk); `path` names it in messages.
+    pub fn load_archive(path: PathBuf, archive: impl std::io::Read + std::io::Seek) -> Result<Arc<Fmu>, Error> {
         let dir = tempfile::Builder::new().prefix("fmu-master-").tempdir().map_err(|e| err(format!("cannot create a temporary directory: {e}")))?;
-        unzip(&path, dir.path())?;
+        unzip_only(&path, archive, dir.path(), fmu_entry_needed)?;
         let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml")).map_err(|e| err(format!("{}: no modelDescription.xml: {e}", path.display())))?;
         let md = ModelDescription::parse(&xml).map_err(|e| err(format!("{}: {e}", path.display())))?;
         let so = dir.path().join("binaries").join(BINARY_DIR).join(format!("{}.{BINARY_EXT}", md.model_identifier));

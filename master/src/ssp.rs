@@ -5,6 +5,7 @@
 //! optional `prefix` prepended) and `ssd:DefaultExperiment`. This is what
 //! `scripts/make_ssp.py` writes.
 
+use crate::fmu::Fmu;
 use crate::system::SystemBuilder;
 use crate::{Error, err};
 use quick_xml::XmlVersion;
@@ -97,17 +98,25 @@ impl Ssd {
     }
 }
 
-/// Extract `path`, read its SSD and return a builder with its FMUs, connections and
-/// parameters (the extraction lives as long as the system built from it).
+/// Read the SSD of `path` and load the FMUs it names straight from the archive (each FMU's
+/// needed files are extracted by [`crate::fmu::Fmu::load_archive`]; nothing else of the SSP is
+/// written to disk); return a builder with its FMUs, connections and parameters.
 pub fn load(path: &Path) -> Result<(Ssd, SystemBuilder), Error> {
-    let dir = tempfile::Builder::new().prefix("fmu-master-ssp-").tempdir().map_err(|e| err(format!("cannot create a temporary directory: {e}")))?;
-    crate::fmu::unzip(path, dir.path())?;
-    let xml = std::fs::read_to_string(dir.path().join("SystemStructure.ssd")).map_err(|e| err(format!("{}: no SystemStructure.ssd: {e}", path.display())))?;
+    let f = std::fs::File::open(path).map_err(|e| err(format!("cannot open {}: {e}", path.display())))?;
+    let mut z = zip::ZipArchive::new(std::io::BufReader::new(f)).map_err(|e| err(format!("{} is not a zip archive: {e}", path.display())))?;
+    let mut entry = |name: &str| -> Result<Vec<u8>, Error> {
+        let mut e = z.by_name(name).map_err(|e| err(format!("{}: no {name}: {e}", path.display())))?;
+        let mut buf = Vec::with_capacity(e.size() as usize);
+        std::io::Read::read_to_end(&mut e, &mut buf).map_err(|e| err(format!("{}: cannot read {name}: {e}", path.display())))?;
+        Ok(buf)
+    };
+    let xml = String::from_utf8(entry("SystemStructure.ssd")?).map_err(|e| err(format!("{}: SystemStructure.ssd is not UTF-8: {e}", path.display())))?;
     let ssd = Ssd::parse(&xml)?;
     let mut b = SystemBuilder::new();
     for (name, source) in &ssd.components {
         let src = source.strip_prefix("./").unwrap_or(source);
-        b = b.fmu(name, dir.path().join(src))?;
+        let fmu = Fmu::load_archive(path.join(src), std::io::Cursor::new(entry(src)?))?;
+        b = b.instance(name, &fmu)?;
     }
     for (from, to) in &ssd.connections {
         b = b.connect(from, to);
@@ -115,7 +124,7 @@ pub fn load(path: &Path) -> Result<(Ssd, SystemBuilder), Error> {
     for (name, value) in &ssd.parameters {
         b = b.param(name, value);
     }
-    Ok((ssd, b.keep_dir(dir)))
+    Ok((ssd, b))
 }
 
 #[cfg(test)]

@@ -1,0 +1,193 @@
+//! Where a coupled step of the Rust master goes (docs/performance.md, "The master's share"):
+//! car + MR damper, bump road, u = 2 V, h = 1 ms, zero-order hold, nothing recorded. Measured
+//! round-robin in one run (thread CPU time, fresh instances every round, `ROUND` steps each):
+//!
+//! * `master`: `System::simulate`, the whole stepping loop (per coupled step);
+//! * `fmu_calls`: exactly the FMI calls the master makes per step (2 `fmi2GetReal`,
+//!   2 `fmi2SetReal`, 2 `fmi2DoStep`, same order, same arguments) issued by a bare loop through
+//!   the same function pointers: the master's share is `master - fmu_calls`;
+//! * `call_floor`: 6 `fmi2GetReal` with `nvr = 0` per step, the runtime's checked-call floor
+//!   (NULL, magic, state mask, panic guard) that every FMI call pays;
+//! * `arithmetic`: what the physics of a step needs at least: one `exp` (the damper's Dahl
+//!   state, `w = s + (w0 - s) exp(-rho xi)`) and one product of the car's cached 4x8 transition
+//!   matrix with `[x; F_d, z_r, ...]` (4x4 propagator plus input columns), on black-boxed data.
+//!
+//! The physics of a step in-process (the model structs, no FMI) is measured by the overhead
+//! benches (`overhead_damper`, `overhead_car`: each FMU crate can be linked into one bench
+//! binary only); bench/report.py puts the figures side by side.
+//! `cargo bench -p fmu-master --bench step_cost [-- --out FILE] [--quick]`.
+
+use fmu_master::bench::{Json, dist, emit, load_average, paired_ratio, quick, thread_cpu_s};
+use fmu_master::fmu::Fmu;
+use fmu_master::system::{Interpolation, Options, Record, System, SystemBuilder};
+use std::hint::black_box;
+use std::sync::Arc;
+
+const H: f64 = 1e-3;
+const ROUND: usize = 4000; // 4 s simulated: the bump (0.5..2.5 s) and the settling after it
+
+fn build(car: &Arc<Fmu>, damper: &Arc<Fmu>) -> System {
+    SystemBuilder::new()
+        .instance("car", car)
+        .and_then(|b| b.instance("damper", damper))
+        .expect("instances")
+        .connect("car.v_rel", "damper.v_rel")
+        .connect("damper.F", "car.F_d")
+        .param("car.road", "1")
+        .param("damper.u", "2")
+        .build(0.0, Some(ROUND as f64 * H))
+        .expect("build")
+}
+
+fn vr(s: &System, c: usize, name: &str) -> u32 {
+    s.components[c].slave.md().variable(name).unwrap().value_reference
+}
+
+/// The master's stepping loop: thread CPU ns per coupled step.
+fn master(car: &Arc<Fmu>, damper: &Arc<Fmu>) -> f64 {
+    let mut s = build(car, damper);
+    let o = Options { t0: 0.0, t_end: ROUND as f64 * H, h: H, interpolation: Interpolation::Zoh, record: Record::None, every: 1 };
+    let tr = s.simulate(&o).expect("simulate");
+    assert_eq!(tr.steps, ROUND);
+    tr.cpu * 1e9 / ROUND as f64
+}
+
+/// The same FMI calls, bare. Also returns the final `car.z_b`-free check value (F) so the
+/// loop cannot be optimised away.
+fn fmu_calls(car: &Arc<Fmu>, damper: &Arc<Fmu>) -> f64 {
+    let s = build(car, damper);
+    let (c, d) = (&s.components[0].slave, &s.components[1].slave);
+    let (cc, dc) = (c.component(), d.component());
+    let (ca, da) = (c.api(), d.api());
+    let (v_rel_out, v_rel_in, f_out, f_in) = ([vr(&s, 0, "v_rel")], [vr(&s, 1, "v_rel")], [vr(&s, 1, "F")], [vr(&s, 0, "F_d")]);
+    let mut x = [0.0f64];
+    let mut bad = 0u32;
+    let t0 = thread_cpu_s();
+    for n in 0..=ROUND {
+        let t = n as f64 * H;
+        // SAFETY: initialized instances of these libraries, valid arrays of length 1.
+        unsafe {
+            bad |= (ca.fmi2GetReal)(cc, v_rel_out.as_ptr(), 1, x.as_mut_ptr()) as u32;
+            bad |= (da.fmi2SetReal)(dc, v_rel_in.as_ptr(), 1, x.as_ptr()) as u32;
+            bad |= (da.fmi2GetReal)(dc, f_out.as_ptr(), 1, x.as_mut_ptr()) as u32;
+            bad |= (ca.fmi2SetReal)(cc, f_in.as_ptr(), 1, x.as_ptr()) as u32;
+            if n < ROUND {
+                bad |= (ca.fmi2DoStep)(cc, t, H, 1) as u32;
+                bad |= (da.fmi2DoStep)(dc, t, H, 1) as u32;
+            }
+        }
+    }
+    let ns = (thread_cpu_s() - t0) * 1e9 / ROUND as f64;
+    assert_eq!(bad, 0, "an FMI call failed");
+    black_box(x);
+    ns
+}
+
+/// 6 checked calls that do nothing (`fmi2GetReal`, nvr = 0) per step.
+fn call_floor(car: &Arc<Fmu>, damper: &Arc<Fmu>) -> f64 {
+    let s = build(car, damper);
+    let (c, d) = (&s.components[0].slave, &s.components[1].slave);
+    let (cc, dc) = (c.component(), d.component());
+    let (ca, da) = (c.api(), d.api());
+    let mut bad = 0u32;
+    let t0 = thread_cpu_s();
+    for _ in 0..ROUND {
+        // SAFETY: nvr = 0, no element is read or written.
+        unsafe {
+            for _ in 0..3 {
+                bad |= (ca.fmi2GetReal)(black_box(cc), std::ptr::null(), 0, std::ptr::null_mut()) as u32;
+                bad |= (da.fmi2GetReal)(black_box(dc), std::ptr::null(), 0, std::ptr::null_mut()) as u32;
+            }
+        }
+    }
+    let ns = (thread_cpu_s() - t0) * 1e9 / ROUND as f64;
+    assert_eq!(bad, 0);
+    ns
+}
+
+/// One exp + one 4x8 matrix-vector product per step, on a state that changes every step.
+fn arithmetic() -> (f64, f64) {
+    let mut m = [[0.0f64; 8]; 4];
+    for (i, r) in m.iter_mut().enumerate() {
+        for (j, x) in r.iter_mut().enumerate() {
+            *x = if i == j { 0.999 } else { 1e-4 * ((i * 8 + j) as f64).sin() };
+        }
+    }
+    let m = black_box(m);
+    let mut x = [1e-3, -2e-3, 0.5, -0.25];
+    let mut w = 0.1f64;
+    let t0 = thread_cpu_s();
+    for n in 0..ROUND {
+        let u = [black_box(200.0 * (n & 63) as f64), 0.05, 0.0, 0.0];
+        let y = [x[0], x[1], x[2], x[3], u[0], u[1], u[2], u[3]];
+        let mut z = [0.0f64; 4];
+        for i in 0..4 {
+            let mut acc = 0.0;
+            for j in 0..8 {
+                acc += m[i][j] * y[j];
+            }
+            z[i] = acc;
+        }
+        x = z;
+        let s = if x[2] >= 0.0 { 1.0 } else { -1.0 };
+        w = s + (w - s) * (-black_box(1000.0) * (x[2].abs() + 1e-4) * H).exp();
+    }
+    let both = (thread_cpu_s() - t0) * 1e9 / ROUND as f64;
+    black_box((x, w));
+    // exp alone
+    let t0 = thread_cpu_s();
+    let mut a = 0.0f64;
+    for n in 0..ROUND {
+        a += (-black_box(1e-3) * (n & 1023) as f64).exp();
+    }
+    let exp = (thread_cpu_s() - t0) * 1e9 / ROUND as f64;
+    black_box(a);
+    (both, exp)
+}
+
+fn main() {
+    fmu_master::init_logging(false);
+    let reps = if quick() { 15 } else { 101 };
+    let car = Fmu::load(dist().join("quarter_car.fmu")).expect("dist/quarter_car.fmu (run ./scripts/build)");
+    let damper = Fmu::load(dist().join("mr_damper.fmu")).expect("dist/mr_damper.fmu");
+    let load0 = load_average();
+    let names = ["master", "fmu_calls", "call_floor", "arithmetic", "exp"];
+    let mut samples: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for r in 0..=reps {
+        let v = [master(&car, &damper), fmu_calls(&car, &damper), call_floor(&car, &damper)];
+        let (ar, ex) = arithmetic();
+        if r > 0 {
+            for (s, x) in samples.iter_mut().zip(v.iter().chain([ar, ex].iter())) {
+                s.push(*x);
+            }
+        }
+    }
+    let med = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let share: Vec<f64> = samples[0].iter().zip(&samples[1]).map(|(m, f)| (m - f) / m).collect();
+    let mut fields: Vec<(&str, Json)> = Vec::new();
+    for (n, s) in names.iter().zip(&samples) {
+        eprintln!("{n:>10}: {:7.1} ns per coupled step (median; min {:.1})", med(s), min(s));
+    }
+    let master_share = med(&share);
+    let call_ratio = paired_ratio(&samples[1], &samples[2]);
+    eprintln!(
+        "master's share (master - FMU calls) / master: {:.1} %; FMU calls / call floor: {call_ratio:.2}",
+        100.0 * master_share
+    );
+    let rows: Vec<Json> = names
+        .iter()
+        .zip(&samples)
+        .map(|(n, s)| Json::obj(vec![("what", (*n).into()), ("ns_median", med(s).into()), ("ns_min", min(s).into())]))
+        .collect();
+    fields.push(("steps_per_round", ROUND.into()));
+    fields.push(("reps", reps.into()));
+    fields.push(("rows", Json::Arr(rows)));
+    fields.push(("master_share_median", master_share.into()));
+    fields.push(("load_average", Json::Arr(vec![load0.into(), load_average().into()])));
+    emit(&Json::obj(fields));
+}
