@@ -296,6 +296,7 @@ struct RampEntry {
 /// The pieces of a step `[t0, t0 + h]` between road edges (see [`Propagator::advance`]):
 /// `(t_road, done, len)` = time at which the road segment is evaluated, time from `t0` to the
 /// start of the piece, length of the piece. At most 8.
+#[inline(always)] // built in place in the caller: returned by value it is a 200-byte memcpy per step
 fn road_pieces(road: &Road, t0: f64, h: f64) -> ([(f64, f64, f64); 8], usize) {
     let mut out = [(0.0, 0.0, 0.0); 8];
     let mut n = 0;
@@ -381,7 +382,10 @@ impl Propagator {
     /// Empty the caches when the parameters differ from those they were built with.
     fn invalidate_if_changed(&mut self, p: &CarParameters) {
         let key = [p.m_b.to_bits(), p.m_w.to_bits(), p.k.to_bits(), p.k_t.to_bits(), p.c_s.to_bits()];
-        if !self.params_valid || self.params_key != key {
+        // xor/or instead of `self.params_key != key`: LLVM turns the array comparison into a
+        // call of libc's memcmp (40 bytes) on every step, 17 % of the car's in-process step
+        let diff = key.iter().zip(&self.params_key).fold(0u64, |d, (a, b)| d | (a ^ b));
+        if !self.params_valid || diff != 0 {
             self.cache.clear();
             self.next_slot = 0;
             self.ramp_cache.clear();

@@ -8,9 +8,10 @@
 //!   the same function pointers: the master's share is `master - fmu_calls`;
 //! * `call_floor`: 6 `fmi2GetReal` with `nvr = 0` per step, the runtime's checked-call floor
 //!   (NULL, magic, state mask, panic guard) that every FMI call pays;
-//! * `arithmetic`: what the physics of a step needs at least: one `exp` (the damper's Dahl
-//!   state, `w = s + (w0 - s) exp(-rho xi)`) and one product of the car's cached 4x8 transition
-//!   matrix with `[x; F_d, z_r, ...]` (4x4 propagator plus input columns), on black-boxed data.
+//! * the arithmetic a step needs at least: `product_4x8`, one product of the car's cached 4x8
+//!   transition matrix with `[x; F_d, z_r, ...]` (4x4 propagator plus input columns), and one
+//!   exponential for the damper's Dahl state (`w = s + (w0 - s) exp(-rho xi)`), as the physics
+//!   computes it (`libm_expm1`, portable bits) and with glibc's `exp` (`glibc_exp`).
 //!
 //! The physics of a step in-process (the model structs, no FMI) is measured by the overhead
 //! benches (`overhead_damper`, `overhead_car`: each FMU crate can be linked into one bench
@@ -105,8 +106,10 @@ fn call_floor(car: &Arc<Fmu>, damper: &Arc<Fmu>) -> f64 {
     ns
 }
 
-/// One exp + one 4x8 matrix-vector product per step, on a state that changes every step.
-fn arithmetic() -> (f64, f64) {
+/// The car's arithmetic: one product of a 4x8 matrix (the cached transition: 4x4 propagator
+/// plus the input columns) with `[x; F_d, z_r, 0, 0]`, on a state that changes every step.
+#[inline(never)]
+fn product_4x8() -> f64 {
     let mut m = [[0.0f64; 8]; 4];
     for (i, r) in m.iter_mut().enumerate() {
         for (j, x) in r.iter_mut().enumerate() {
@@ -115,34 +118,38 @@ fn arithmetic() -> (f64, f64) {
     }
     let m = black_box(m);
     let mut x = [1e-3, -2e-3, 0.5, -0.25];
-    let mut w = 0.1f64;
     let t0 = thread_cpu_s();
     for n in 0..ROUND {
-        let u = [black_box(200.0 * (n & 63) as f64), 0.05, 0.0, 0.0];
-        let y = [x[0], x[1], x[2], x[3], u[0], u[1], u[2], u[3]];
+        let y = [x[0], x[1], x[2], x[3], black_box(200.0 * (n & 63) as f64), 0.05, 0.0, 0.0];
         let mut z = [0.0f64; 4];
-        for i in 0..4 {
+        for (zi, row) in z.iter_mut().zip(&m) {
             let mut acc = 0.0;
-            for j in 0..8 {
-                acc += m[i][j] * y[j];
+            for (a, b) in row.iter().zip(&y) {
+                acc += a * b;
             }
-            z[i] = acc;
+            *zi = x[0] * 0.0 + acc;
         }
-        x = z;
-        let s = if x[2] >= 0.0 { 1.0 } else { -1.0 };
-        w = s + (w - s) * (-black_box(1000.0) * (x[2].abs() + 1e-4) * H).exp();
+        x = [x[0] + z[0] * 1e-3, x[1] + z[1] * 1e-3, x[2] + z[2] * 1e-3, x[3] + z[3] * 1e-3];
     }
-    let both = (thread_cpu_s() - t0) * 1e9 / ROUND as f64;
-    black_box((x, w));
-    // exp alone
-    let t0 = thread_cpu_s();
+    let ns = (thread_cpu_s() - t0) * 1e9 / ROUND as f64;
+    black_box(x);
+    ns
+}
+
+/// The damper's arithmetic: one exponential of a new argument every step, either as the
+/// physics computes it (`libm::expm1`, pure Rust: the same bits on linux64 and win64) or with
+/// the platform's `exp` (glibc), for comparison.
+#[inline(never)]
+fn exponential(portable: bool) -> f64 {
     let mut a = 0.0f64;
+    let t0 = thread_cpu_s();
     for n in 0..ROUND {
-        a += (-black_box(1e-3) * (n & 1023) as f64).exp();
+        let x = -black_box(1e-3) * (1 + (n & 1023)) as f64;
+        a += if portable { libm::expm1(x) } else { x.exp() };
     }
-    let exp = (thread_cpu_s() - t0) * 1e9 / ROUND as f64;
+    let ns = (thread_cpu_s() - t0) * 1e9 / ROUND as f64;
     black_box(a);
-    (both, exp)
+    ns
 }
 
 fn main() {
@@ -151,14 +158,13 @@ fn main() {
     let car = Fmu::load(dist().join("quarter_car.fmu")).expect("dist/quarter_car.fmu (run ./scripts/build)");
     let damper = Fmu::load(dist().join("mr_damper.fmu")).expect("dist/mr_damper.fmu");
     let load0 = load_average();
-    let names = ["master", "fmu_calls", "call_floor", "arithmetic", "exp"];
+    let names = ["master", "fmu_calls", "call_floor", "product_4x8", "libm_expm1", "glibc_exp"];
     let mut samples: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     for r in 0..=reps {
-        let v = [master(&car, &damper), fmu_calls(&car, &damper), call_floor(&car, &damper)];
-        let (ar, ex) = arithmetic();
+        let v = [master(&car, &damper), fmu_calls(&car, &damper), call_floor(&car, &damper), product_4x8(), exponential(true), exponential(false)];
         if r > 0 {
-            for (s, x) in samples.iter_mut().zip(v.iter().chain([ar, ex].iter())) {
-                s.push(*x);
+            for (s, x) in samples.iter_mut().zip(v) {
+                s.push(x);
             }
         }
     }
