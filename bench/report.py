@@ -69,6 +69,8 @@ def main() -> None:
     fl = load("fleet.json")
     me = load("model_exchange.json")
     ei = load("event_indicator.json")
+    sc = load("step_cost.json")
+    sw = load("sweep.json")
     loads = [x for j in (*ov, tp, fl) if j for x in j.get("load_average", [])]
     L = [f"# Benchmarks: `./scripts/bench` ({now})", "",
          "Written by `./scripts/bench` (bench/report.py); methods and interpretation: "
@@ -264,6 +266,65 @@ def main() -> None:
                      and x["rtol"] == r["rtol"])
             L.append(f"| {r['u']:g} | {r['method']} | {r['rtol']:g} | {r['error']:.2e} | {w['error']:.2e} | {r['rhs']} | "
                      f"{w['rhs']} | {w['state_events']} |")
+        L.append("")
+
+    # 7 ------------------------------------------------------------------------------------
+    if sc:
+        r = {x["what"]: x["ns_median"] for x in sc["rows"]}
+        phys = None
+        if all(ov):
+            n = {o["fmu"]: {x["name"]: x["timing"] for x in o["rows"]}["native_cycle"]["median_ns"] for o in ov}
+            phys = (n.get("mr_damper"), n.get("quarter_car"))
+        share = sc["master_share_median"]
+        L += ["## 7. Where a coupled step goes", "",
+              "Car + MR damper, bump, 2 V, h = 1 ms, zero-order hold, nothing recorded; thread CPU ns per coupled step, "
+              f"median of {int(sc['reps'])} interleaved rounds of {int(sc['steps_per_round'])} steps "
+              "(master/benches/step_cost.rs). *FMI calls* = the master's 2 fmi2GetReal + 2 fmi2SetReal + 2 fmi2DoStep "
+              "issued by a bare loop; the master's share is the rest of its loop.", "",
+              "| what | ns per coupled step |", "|---|---:|",
+              f"| the master's stepping loop (`System::simulate`) | {r['master']:.1f} |",
+              f"| the same FMI calls, bare loop | {r['fmu_calls']:.1f} |",
+              f"| **the master's share** (loop - calls) | **{r['master'] - r['fmu_calls']:.1f} ({100 * share:.1f} %)** |",
+              f"| 6 checked calls doing nothing (fmi2GetReal, nvr = 0): the runtime's floor | {r['call_floor']:.1f} |"]
+        if phys and None not in phys:
+            L += [f"| physics in-process (section 1): damper + car | {phys[0]:.1f} + {phys[1]:.1f} = {sum(phys):.1f} |",
+                  f"| FMI runtime beyond the physics (calls - physics) | {r['fmu_calls'] - sum(phys):.1f} |"]
+        L += [f"| arithmetic: one 4x8 transition product (car) | {r['product_4x8']:.1f} |",
+              f"| arithmetic: one `libm::expm1` (damper, portable bits) / glibc `exp` | {r['libm_expm1']:.1f} / {r['glibc_exp']:.1f} |"]
+        if phys and None not in phys:
+            L += ["", f"Physics against its arithmetic: damper {phys[0] / r['libm_expm1']:.1f}x one expm1, car "
+                  f"{phys[1] / r['product_4x8']:.1f}x one 4x8 product, together {sum(phys) / (r['libm_expm1'] + r['product_4x8']):.1f}x "
+                  "(goal 2x; docs/performance.md has the profile)."]
+            summary.append(f"coupled step: {r['master']:.0f} ns, master's share {100 * share:.1f} % (goal < 25 %), FMI calls "
+                           f"{r['fmu_calls']:.0f} ns, physics {sum(phys):.0f} ns = {sum(phys) / (r['libm_expm1'] + r['product_4x8']):.1f}x its arithmetic")
+        L.append("")
+
+    # 8 ------------------------------------------------------------------------------------
+    if sw:
+        L += ["## 8. Sweeps on Dask", "",
+              f"The shipped example sweep ({sw['spec']}: {sw['runs']} runs of {sw['stop']} s at {sw['step'] * 1e3:g} ms, "
+              f"{sw['columns_recorded']} columns recorded, {sw['metrics']} metrics), one way after the other, wall time "
+              f"(machine: {sw['cpus']} cores, load average {sw['load_average']:.1f}). Engine overhead = worker-seconds per "
+              "run beyond the run itself (scheduling, transfer, idle workers).", "",
+              "| how | runs/s | worker-s per run | engine overhead per run [ms] | peak memory |", "|---|---:|---:|---:|---:|"]
+        for x in sw["rows"]:
+            w = x.get("workers", 1)
+            mem = (f"master {x['peak_rss_kib'] / 1024:.1f} MiB" if "peak_rss_kib" in x
+                   else (f"worker {x['worker_rss_mib']:.0f} MiB" if "worker_rss_mib" in x else ""))
+            ov_ = x.get("engine_overhead_s_per_run")
+            L.append(f"| {x['mode']} | {x['runs_per_s']:.1f} | {w / x['runs_per_s']:.4f} | "
+                     f"{'—' if ov_ is None else f'{ov_ * 1e3:.1f}'} | {mem} |")
+        b = sw["rows"][0]
+        L += ["", f"CPU per run of the master alone: {b['cpu_s_per_run'] * 1e3:.1f} ms ({sw['steps_per_run']} coupled steps "
+              f"of which the stepping is well under 1 ms: the rest is process start, unzipping and loading the FMUs, "
+              f"writing the CSV). Results Parquet: {sw['parquet_bytes_per_run']:.0f} B per run; optional time series "
+              f"({sw['timeseries_columns']} columns): {sw['timeseries_bytes_per_run'] / 1024:.0f} KiB per run. Dask results "
+              f"identical to the serial run byte for byte: {sw['dask_equals_serial_bytes']}."]
+        w2 = next((x for x in sw["rows"] if x["mode"].endswith("2 workers")), None)
+        ser = next((x for x in sw["rows"] if x["mode"] == "serial"), None)
+        if w2 and ser:
+            summary.append(f"sweeps: bare master {b['runs_per_s']:.1f} runs/s, serial engine {ser['runs_per_s']:.1f}, "
+                           f"2 Dask workers {w2['runs_per_s']:.1f} runs/s, engine overhead {w2['engine_overhead_s_per_run'] * 1e3:.1f} ms/run")
         L.append("")
 
     L += ["## Summary", ""] + [f"* {s}" for s in summary if s] + [""]
