@@ -309,7 +309,7 @@ def main() -> None:
               "| how | runs/s | worker-s per run | engine overhead per run [ms] | peak memory |", "|---|---:|---:|---:|---:|"]
         for x in sw["rows"]:
             w = x.get("workers", 1)
-            mem = (f"master {x['peak_rss_kib'] / 1024:.1f} MiB" if "peak_rss_kib" in x
+            mem = (f"master {x['peak_rss_kib'] / 1024:.1f} MiB" if x.get("peak_rss_kib")
                    else (f"worker {x['worker_rss_mib']:.0f} MiB" if "worker_rss_mib" in x else ""))
             ov_ = x.get("engine_overhead_s_per_run")
             L.append(f"| {x['mode']} | {x['runs_per_s']:.1f} | {w / x['runs_per_s']:.4f} | "

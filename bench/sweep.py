@@ -16,7 +16,6 @@ from __future__ import annotations
 import copy
 import logging
 import os
-import resource
 import shutil
 import subprocess
 import sys
@@ -35,15 +34,25 @@ SPEC = C.REPO / "studies" / "sweeps" / "example.toml"
 def bare(spec, master: Path, tmp: Path) -> dict:
     job = runner.Job.from_spec(spec, str(master))
     runs = list(spec.runs())
-    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = 0.0
     t0 = time.perf_counter()
     for i, p in runs:
-        subprocess.run(runner.command(job, p, tmp / "bare.csv"), check=True, stdin=subprocess.DEVNULL)
+        proc = subprocess.Popen(runner.command(job, p, tmp / "bare.csv"), stdin=subprocess.DEVNULL)
+        _, status, ru = os.wait4(proc.pid, 0)   # this child's own CPU time and peak memory
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode != 0:
+            raise RuntimeError(f"run {i}: fmu-master exited with {proc.returncode}")
+        cpu += ru.ru_utime + ru.ru_stime
     wall = time.perf_counter() - t0
-    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (r1.ru_utime + r1.ru_stime) - (r0.ru_utime + r0.ru_stime)
+    # ru_maxrss of a child forked from this (large) Python process counts its pages before the
+    # exec too: the master's own peak comes from GNU time, when installed, on one run
+    rss = None
+    if shutil.which("time") or Path("/usr/bin/time").is_file():
+        r = subprocess.run(["/usr/bin/time", "-f", "%M", *runner.command(job, runs[0][1], tmp / "bare.csv")],
+                           capture_output=True, text=True, stdin=subprocess.DEVNULL)
+        rss = int(r.stderr.strip().splitlines()[-1]) if r.returncode == 0 else None
     return {"mode": "bare fmu-master loop", "runs": len(runs), "wall_s": wall, "runs_per_s": len(runs) / wall,
-            "cpu_s_per_run": cpu / len(runs), "peak_rss_kib": r1.ru_maxrss, "csv_bytes_per_run": (tmp / "bare.csv").stat().st_size}
+            "cpu_s_per_run": cpu / len(runs), "peak_rss_kib": rss, "csv_bytes_per_run": (tmp / "bare.csv").stat().st_size}
 
 
 def main() -> int:
