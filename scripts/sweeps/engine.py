@@ -89,6 +89,7 @@ def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | N
         bar.update(len(rows))
 
     t0 = time.perf_counter()
+    startup = 0.0
     interrupted = False
     try:
         if serial:
@@ -100,6 +101,8 @@ def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | N
                     client = stack.enter_context(dask_client(workers, scheduler))
                 with tempfile.TemporaryDirectory() as tmp:
                     client.upload_file(str(_package_zip(Path(tmp))), load=True)
+                startup = time.perf_counter() - t0
+                t0 += startup  # the rate and the overhead per run count from here
                 n_workers = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
                 n_workers = _total_threads(client) or n_workers
                 from distributed import as_completed
@@ -125,7 +128,7 @@ def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | N
     wall = time.perf_counter() - t0
     summary = {"name": spec.name, "runs": spec.n_runs, "finished_before": len(done), "executed": stats["executed"],
                "failed": stats["failed"], "lost_tasks": stats["lost"], "mode": mode if not serial else "serial",
-               "workers": 1 if serial else n_workers, "chunk": chunk, "wall_s": wall,
+               "workers": 1 if serial else n_workers, "chunk": chunk, "startup_s": startup, "wall_s": wall,
                "runs_per_s": stats["executed"] / wall if wall > 0 and stats["executed"] else None,
                "mean_run_s": stats["run_s"] / stats["executed"] if stats["executed"] else None,
                # worker-seconds per run beyond the run itself: scheduling, transfer, idle workers
