@@ -106,7 +106,8 @@ def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | N
                 n_workers = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
                 n_workers = _total_threads(client) or n_workers
                 from distributed import as_completed
-                futures = [client.submit(_timed_chunk, job, c, key=f"sweep-{spec.digest()}-{c[0][0]}", retries=0)
+                digest = spec.digest()  # hashes the system files: once, not per task
+                futures = [client.submit(_timed_chunk, job, c, key=f"sweep-{digest}-{c[0][0]}", retries=0)
                            for c in tasks]
                 try:
                     for f in as_completed(futures):

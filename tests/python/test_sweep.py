@@ -275,3 +275,10 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(spec200, serial2
     ids = [r["run"] for q in (out / "parts").glob("*.json") for r in json.loads(q.read_text())]
     assert sorted(ids) == list(range(200))                        # every run exactly once
     _same_results(serial200, out / "results.parquet")
+
+
+def test_the_chunk_size_changes_no_bit(spec200, serial200, master, tmp_path):
+    s = engine.run(load(spec200), tmp_path / "o", master=master, serial=True, chunk=7, progress=False, log=lambda m: None)
+    assert s["executed"] == 200
+    assert len(list((tmp_path / "o" / "parts").glob("*.json"))) == 29          # ceil(200 / 7) tasks
+    _same_results(serial200, tmp_path / "o" / "results.parquet")
