@@ -56,7 +56,8 @@ pub struct Fmu {
     resource_uri: CString,
     guid: CString,
     _lib: libloading::Library,
-    _dir: tempfile::TempDir,
+    /// the extraction, removed on drop; `None` for a shared one in the extraction cache
+    _dir: Option<tempfile::TempDir>,
 }
 
 // SAFETY: plain function pointers and a library handle; instances are not shared between
@@ -129,22 +130,121 @@ macro_rules! sym {
     };
 }
 
+/// Where [`Fmu::load`] (and an SSP's FMUs) are extracted once and reused by later processes
+/// (`fmu-master simulate --fmu-cache DIR`): a sweep of thousands of runs then unzips each FMU
+/// once instead of once per run. Unset (the default): a temporary directory per load.
+static EXTRACTION_CACHE: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+/// Set the extraction cache of this process (once; later calls are ignored).
+pub fn set_extraction_cache(dir: PathBuf) {
+    let _ = EXTRACTION_CACHE.set(dir);
+}
+
+pub fn extraction_cache() -> Option<&'static Path> {
+    EXTRACTION_CACHE.get().map(|p| p.as_path())
+}
+
+/// A key for the content of an archive from its central directory alone (no decompression):
+/// name, CRC-32 and size of every entry `keep` accepts, hashed with FNV-1a 64.
+pub fn content_key<R: std::io::Read + std::io::Seek>(path: &Path, reader: R, keep: impl Fn(&str) -> bool) -> Result<String, Error> {
+    let mut z = zip::ZipArchive::new(reader).map_err(|e| err(format!("{} is not a zip archive: {e}", path.display())))?;
+    let mut h = Fnv::default();
+    for i in 0..z.len() {
+        let e = z.by_index_raw(i).map_err(|e| err(format!("{}: {e}", path.display())))?;
+        let name = e.name().map_err(|x| err(format!("{}: {x}", path.display())))?.into_owned();
+        if keep(&name) {
+            h.eat(name.as_bytes());
+            h.eat(&e.crc32().to_le_bytes());
+            h.eat(&e.size().to_le_bytes());
+        }
+    }
+    Ok(h.hex())
+}
+
+/// FNV-1a, 64 bit: a stable hash for cache keys.
+#[derive(Clone, Copy)]
+pub struct Fnv(u64);
+impl Default for Fnv {
+    fn default() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+impl Fnv {
+    pub fn eat(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        // separate fields: ("ab", "c") and ("a", "bc") differ
+        self.0 = (self.0 ^ 0xff).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    pub fn hex(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
+/// `cache/key`, extracted by this call unless a complete extraction is already there. Written
+/// into a private temporary folder first and renamed into place (atomic), so concurrent
+/// processes never see a half-written one; whoever renames first wins.
+fn cached_extraction<R: std::io::Read + std::io::Seek>(cache: &Path, key: &str, path: &Path, open: impl FnOnce() -> Result<R, Error>) -> Result<PathBuf, Error> {
+    let dir = cache.join(key);
+    if dir.join(".complete").is_file() {
+        return Ok(dir);
+    }
+    std::fs::create_dir_all(cache).map_err(|e| err(format!("cannot create the FMU cache {}: {e}", cache.display())))?;
+    let tmp = tempfile::Builder::new().prefix(".extracting-").tempdir_in(cache).map_err(|e| err(format!("cannot create a folder in {}: {e}", cache.display())))?;
+    unzip_only(path, open()?, tmp.path(), fmu_entry_needed)?;
+    std::fs::write(tmp.path().join(".complete"), key).map_err(|e| err(format!("{}: {e}", tmp.path().display())))?;
+    let t = tmp.keep();
+    if std::fs::rename(&t, &dir).is_err() {
+        // another process was first: use its extraction
+        let _ = std::fs::remove_dir_all(&t);
+        if !dir.join(".complete").is_file() {
+            return Err(err(format!("cannot move the extraction of {} into {}", path.display(), dir.display())));
+        }
+    }
+    Ok(dir)
+}
+
 impl Fmu {
     /// Extract and open the `.fmu` at `path`.
     pub fn load(path: impl AsRef<Path>) -> Result<Arc<Fmu>, Error> {
         let path = path.as_ref().to_path_buf();
-        let f = std::fs::File::open(&path).map_err(|e| err(format!("cannot open {}: {e}", path.display())))?;
-        Self::load_archive(path, std::io::BufReader::new(f))
+        let open = || -> Result<_, Error> {
+            let f = std::fs::File::open(&path).map_err(|e| err(format!("cannot open {}: {e}", path.display())))?;
+            Ok(std::io::BufReader::new(f))
+        };
+        let key = match extraction_cache() {
+            Some(_) => Some(content_key(&path, open()?, |n| fmu_entry_needed(n))?),
+            None => None,
+        };
+        Self::load_keyed(path.clone(), key, open)
     }
 
     /// Extract and open the `.fmu` read from `archive` (e.g. the bytes of an FMU inside an
     /// `.ssp`, without writing the `.fmu` itself to disk); `path` names it in messages.
     pub fn load_archive(path: PathBuf, archive: impl std::io::Read + std::io::Seek) -> Result<Arc<Fmu>, Error> {
-        let dir = tempfile::Builder::new().prefix("fmu-master-").tempdir().map_err(|e| err(format!("cannot create a temporary directory: {e}")))?;
-        unzip_only(&path, archive, dir.path(), fmu_entry_needed)?;
-        let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml")).map_err(|e| err(format!("{}: no modelDescription.xml: {e}", path.display())))?;
+        Self::load_keyed(path, None, move || Ok(archive))
+    }
+
+    /// Like [`Fmu::load_archive`]; with an [`extraction_cache`] and a `key` that identifies the
+    /// archive's content, the extraction is shared: `open` is called only when the cache has
+    /// no complete extraction under `key`.
+    pub fn load_keyed<R: std::io::Read + std::io::Seek>(path: PathBuf, key: Option<String>, open: impl FnOnce() -> Result<R, Error>) -> Result<Arc<Fmu>, Error> {
+        let (dir, tmp) = match (extraction_cache(), key) {
+            (Some(cache), Some(key)) => (cached_extraction(cache, &key, &path, open)?, None),
+            _ => {
+                let t = tempfile::Builder::new().prefix("fmu-master-").tempdir().map_err(|e| err(format!("cannot create a temporary directory: {e}")))?;
+                unzip_only(&path, open()?, t.path(), fmu_entry_needed)?;
+                (t.path().to_path_buf(), Some(t))
+            }
+        };
+        Self::open_extracted(path, &dir, tmp)
+    }
+
+    fn open_extracted(path: PathBuf, dir: &Path, tmp: Option<tempfile::TempDir>) -> Result<Arc<Fmu>, Error> {
+        let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| err(format!("{}: no modelDescription.xml: {e}", path.display())))?;
         let md = ModelDescription::parse(&xml).map_err(|e| err(format!("{}: {e}", path.display())))?;
-        let so = dir.path().join("binaries").join(BINARY_DIR).join(format!("{}.{BINARY_EXT}", md.model_identifier));
+        let so = dir.join("binaries").join(BINARY_DIR).join(format!("{}.{BINARY_EXT}", md.model_identifier));
         // SAFETY: loading the FMU's library runs its initializers, the FMI contract.
         let lib = unsafe { libloading::Library::new(&so) }.map_err(|e| err(format!("cannot load {}: {e}", so.display())))?;
         let api = sym!(lib, so;
@@ -152,9 +252,9 @@ impl Fmu {
             fmi2ExitInitializationMode, fmi2Terminate, fmi2GetReal, fmi2SetReal, fmi2SetInteger,
             fmi2SetBoolean, fmi2SetRealInputDerivatives, fmi2GetRealOutputDerivatives, fmi2DoStep,
         );
-        let resource_uri = CString::new(file_uri(&dir.path().join("resources"))).map_err(|_| err("bad path"))?;
+        let resource_uri = CString::new(file_uri(&dir.join("resources"))).map_err(|_| err("bad path"))?;
         let guid = CString::new(md.guid.clone()).map_err(|_| err("GUID contains NUL"))?;
-        Ok(Arc::new(Fmu { path, md, api, resource_uri, guid, _lib: lib, _dir: dir }))
+        Ok(Arc::new(Fmu { path, md, api, resource_uri, guid, _lib: lib, _dir: tmp }))
     }
 }
 
@@ -298,5 +398,82 @@ impl Drop for Slave {
             (self.fmu.api.fmi2FreeInstance)(self.c);
         }
         let _ = &self.callbacks;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn archive(files: &[(&str, &[u8])]) -> Vec<u8> {
+        let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+        for (name, data) in files {
+            w.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
+            w.write_all(data).unwrap();
+        }
+        w.finish().unwrap().into_inner()
+    }
+
+    #[test]
+    fn only_the_needed_entries_are_extracted_and_none_outside_the_folder() {
+        let z = archive(&[("modelDescription.xml", b"<x/>"), ("binaries/linux64/a.so", b"so"), ("binaries/linux64x/b.so", b"no"), ("binaries/win64/a.dll", b"dll"), ("documentation/index.html", b"doc"), ("resources/r.txt", b"r")]);
+        let d = tempfile::tempdir().unwrap();
+        unzip_only(Path::new("t.fmu"), std::io::Cursor::new(z), d.path(), fmu_entry_needed).unwrap();
+        let mut got: Vec<String> = walk(d.path());
+        got.sort();
+        let so = format!("binaries/{BINARY_DIR}/a.{BINARY_EXT}");
+        let mut want = vec!["modelDescription.xml".to_string(), "resources/r.txt".to_string()];
+        if BINARY_DIR == "linux64" {
+            want.push(so);
+        } else {
+            want.push("binaries/win64/a.dll".into());
+        }
+        want.sort();
+        assert_eq!(got, want);
+        let evil = archive(&[("resources/../../evil.txt", b"x")]);
+        let e = unzip_only(Path::new("e.fmu"), std::io::Cursor::new(evil), d.path(), |_| true).unwrap_err();
+        assert!(e.0.contains("outside"), "{e}");
+    }
+
+    fn walk(root: &Path) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut stack = vec![root.to_path_buf()];
+        while let Some(p) = stack.pop() {
+            for e in std::fs::read_dir(&p).unwrap() {
+                let e = e.unwrap().path();
+                if e.is_dir() {
+                    stack.push(e);
+                } else {
+                    out.push(e.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/"));
+                }
+            }
+        }
+        out
+    }
+
+    /// The second request for the same key reuses the extraction without opening the archive;
+    /// a change of any needed entry changes the key.
+    #[test]
+    fn the_extraction_cache_extracts_once_per_content() {
+        let z = archive(&[("modelDescription.xml", b"<x/>"), ("resources/r.txt", b"r1")]);
+        let cache = tempfile::tempdir().unwrap();
+        let key = content_key(Path::new("a.fmu"), std::io::Cursor::new(z.clone()), fmu_entry_needed).unwrap();
+        let opened = std::cell::Cell::new(0);
+        let open = || {
+            opened.set(opened.get() + 1);
+            Ok(std::io::Cursor::new(z.clone()))
+        };
+        let d1 = cached_extraction(cache.path(), &key, Path::new("a.fmu"), open).unwrap();
+        let d2 = cached_extraction(cache.path(), &key, Path::new("a.fmu"), open).unwrap();
+        assert_eq!(d1, d2);
+        assert_eq!(opened.get(), 1);
+        assert_eq!(std::fs::read(d1.join("resources/r.txt")).unwrap(), b"r1");
+        let z2 = archive(&[("modelDescription.xml", b"<x/>"), ("resources/r.txt", b"r2")]);
+        let key2 = content_key(Path::new("a.fmu"), std::io::Cursor::new(z2), fmu_entry_needed).unwrap();
+        assert_ne!(key, key2);
+        // an entry the master does not use does not change the key
+        let z3 = archive(&[("modelDescription.xml", b"<x/>"), ("resources/r.txt", b"r1"), ("documentation/x", b"d")]);
+        assert_eq!(key, content_key(Path::new("a.fmu"), std::io::Cursor::new(z3), fmu_entry_needed).unwrap());
     }
 }

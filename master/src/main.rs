@@ -36,6 +36,9 @@ OPTIONS:
   --output FILE.csv       where to write the CSV (default: - = stdout)
   --summary FILE.json     also write the run's summary (steps, wall time of the stepping loop,
                           simulated seconds per wall second) as JSON
+  --fmu-cache DIR          extract each FMU once into DIR (keyed by the archive's content:
+                          names, CRC-32 and sizes of its entries) and reuse the extraction in
+                          later runs, instead of a temporary folder per run (for sweeps)
   --quiet                 no summary on stderr
   --verbose               also print the FMUs' info messages
 ";
@@ -107,6 +110,7 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
             "--every" => every = next(&mut i, a)?.parse().map_err(|_| err("--every needs a positive integer"))?,
             "--output" | "-o" => output = PathBuf::from(next(&mut i, a)?),
             "--summary" => summary = Some(PathBuf::from(next(&mut i, a)?)),
+            "--fmu-cache" => fmu_master::fmu::set_extraction_cache(PathBuf::from(next(&mut i, a)?)),
             "--quiet" | "-q" => quiet = true,
             "--verbose" | "-v" => verbose = true,
             s if s.starts_with('-') => return Err(err(format!("unknown option {s} (try --help)"))),

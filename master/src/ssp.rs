@@ -104,18 +104,30 @@ impl Ssd {
 pub fn load(path: &Path) -> Result<(Ssd, SystemBuilder), Error> {
     let f = std::fs::File::open(path).map_err(|e| err(format!("cannot open {}: {e}", path.display())))?;
     let mut z = zip::ZipArchive::new(std::io::BufReader::new(f)).map_err(|e| err(format!("{} is not a zip archive: {e}", path.display())))?;
-    let mut entry = |name: &str| -> Result<Vec<u8>, Error> {
+    let entry = |z: &mut zip::ZipArchive<_>, name: &str| -> Result<Vec<u8>, Error> {
         let mut e = z.by_name(name).map_err(|e| err(format!("{}: no {name}: {e}", path.display())))?;
         let mut buf = Vec::with_capacity(e.size() as usize);
         std::io::Read::read_to_end(&mut e, &mut buf).map_err(|e| err(format!("{}: cannot read {name}: {e}", path.display())))?;
         Ok(buf)
     };
-    let xml = String::from_utf8(entry("SystemStructure.ssd")?).map_err(|e| err(format!("{}: SystemStructure.ssd is not UTF-8: {e}", path.display())))?;
+    let xml = String::from_utf8(entry(&mut z, "SystemStructure.ssd")?).map_err(|e| err(format!("{}: SystemStructure.ssd is not UTF-8: {e}", path.display())))?;
     let ssd = Ssd::parse(&xml)?;
     let mut b = SystemBuilder::new();
     for (name, source) in &ssd.components {
         let src = source.strip_prefix("./").unwrap_or(source);
-        let fmu = Fmu::load_archive(path.join(src), std::io::Cursor::new(entry(src)?))?;
+        let fmu = match crate::fmu::extraction_cache() {
+            // the key from the SSP's own central directory: the FMU is not even read when cached
+            Some(_) => {
+                let e = z.by_name_raw(src.as_bytes()).map_err(|e| err(format!("{}: no {src}: {e}", path.display())))?;
+                let mut h = crate::fmu::Fnv::default();
+                h.eat(src.as_bytes());
+                h.eat(&e.crc32().to_le_bytes());
+                h.eat(&e.size().to_le_bytes());
+                drop(e);
+                Fmu::load_keyed(path.join(src), Some(h.hex()), || Ok(std::io::Cursor::new(entry(&mut z, src)?)))?
+            }
+            None => Fmu::load_archive(path.join(src), std::io::Cursor::new(entry(&mut z, src)?))?,
+        };
         b = b.instance(name, &fmu)?;
     }
     for (from, to) in &ssd.connections {

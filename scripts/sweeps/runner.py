@@ -33,6 +33,9 @@ class Job:
     metrics: tuple[tuple[str, tuple[tuple[str, object], ...]], ...]   # (name, ((option, value), ...))
     timeseries: bool
     timeout_s: float = 600.0
+    # `fmu-master --fmu-cache`: "auto" = a folder in the worker's own temporary directory (each
+    # FMU unzipped once per machine, not once per run), None = a temporary folder per run
+    fmu_cache: str | None = "auto"
 
     @staticmethod
     def from_spec(spec, master: str) -> "Job":
@@ -55,6 +58,9 @@ def command(job: Job, params: dict, csv: Path) -> list[str]:
     cmd = [job.master, "simulate", *job.system_args, "--start", text(job.start), "--stop", text(job.stop),
            "--step", text(job.step), "--interpolation", job.interpolation, "--record", ",".join(job.record),
            "--output", str(csv), "--quiet"]
+    if job.fmu_cache:
+        cache = job.fmu_cache if job.fmu_cache != "auto" else os.path.join(tempfile.gettempdir(), f"fmu-master-cache-{os.getuid()}")
+        cmd += ["--fmu-cache", cache]
     for n, v in list(job.parameters) + list(params.items()):
         cmd += ["--param", f"{n}={text(v)}"]
     return cmd
