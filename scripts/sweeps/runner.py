@@ -9,6 +9,7 @@ execute: a row is a pure function of the job and the run's parameters.
 """
 from __future__ import annotations
 
+import io
 import os
 import subprocess
 import tempfile
@@ -72,31 +73,38 @@ def _error_text(stderr: str, rc: int) -> str:
     return " | ".join(keep) if keep else f"fmu-master exited with status {rc} and no message"
 
 
-def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    with open(path) as f:
-        header = f.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
-    return header, data
+def parse_csv(data: bytes) -> tuple[list[str], np.ndarray]:
+    """The master's CSV (header, then shortest round-trip decimals) as float64 columns, exactly
+    (Arrow's parser is correctly rounded: tests/python/test_sweep.py checks it against
+    Python's ``float``)."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    header = data[:data.index(b"\n")].decode().strip().split(",")
+    t = pacsv.read_csv(io.BytesIO(data), read_options=pacsv.ReadOptions(use_threads=False),
+                       convert_options=pacsv.ConvertOptions(column_types={h: pa.float64() for h in header}))
+    if t.column_names != header:
+        raise ValueError(f"unexpected CSV header {t.column_names}")
+    return header, np.column_stack([t.column(h).to_numpy() for h in header]) if t.num_rows else np.empty((0, len(header)))
 
 
 def execute(job: Job, run_id: int, params: dict) -> dict:
     """Run one simulation; the row: ``run``, ``status``, ``error``, metrics, optional series."""
     row = {"run": int(run_id), "status": "ok", "error": None, "metrics": {}, "series": None}
-    with tempfile.TemporaryDirectory(prefix="sweep-run-") as d:
-        csv = Path(d) / "out.csv"
-        try:
-            r = subprocess.run(command(job, params, csv), capture_output=True, text=True, timeout=job.timeout_s,
-                               stdin=subprocess.DEVNULL)
-        except subprocess.TimeoutExpired:
-            return {**row, "status": "failed", "error": f"fmu-master did not finish within {job.timeout_s} s"}
-        except OSError as e:
-            return {**row, "status": "failed", "error": f"cannot start {job.master}: {e}"}
-        if r.returncode != 0:
-            return {**row, "status": "failed", "error": _error_text(r.stderr, r.returncode)}
-        try:
-            header, data = read_csv(csv)
-        except (OSError, ValueError) as e:
-            return {**row, "status": "failed", "error": f"cannot read the master's CSV: {e}"}
+    try:  # the CSV comes on stdout (no file to write, read and delete)
+        r = subprocess.run(command(job, params, Path("-")), capture_output=True, timeout=job.timeout_s,
+                           stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        return {**row, "status": "failed", "error": f"fmu-master did not finish within {job.timeout_s} s"}
+    except OSError as e:
+        return {**row, "status": "failed", "error": f"cannot start {job.master}: {e}"}
+    if r.returncode != 0:
+        return {**row, "status": "failed", "error": _error_text(r.stderr.decode(errors="replace"), r.returncode)}
+    try:
+        header, data = parse_csv(r.stdout)
+    except (ValueError, IndexError, OSError) as e:  # pyarrow's errors derive from ValueError/OSError
+        return {**row, "status": "failed", "error": f"cannot read the master's CSV: {type(e).__name__}: {e}"}
+    if data.shape[0] == 0:
+        return {**row, "status": "failed", "error": "the master's CSV has no rows"}
     cols = {h: data[:, k] for k, h in enumerate(header)}
     for name in header[1:]:
         bad = np.nonzero(~np.isfinite(cols[name]))[0]

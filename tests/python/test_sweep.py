@@ -8,7 +8,7 @@
 * an interrupted sweep (SIGINT of the CLI) resumes without redoing a finished run;
 * a worker killed (SIGKILL) mid-sweep loses and duplicates nothing.
 
-Short runs (0.5 s at 1 ms) keep this file at about a minute on 2 cores. Nothing is timed.
+Short runs (0.5 s at 1 ms) keep this file at about 20 s on 2 cores. Nothing is timed.
 """
 from __future__ import annotations
 
@@ -215,7 +215,7 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(spec200, ser
     cmd = [sys.executable, str(SWEEP), str(spec200), "--out", str(out), "--workers", "2", "--master", str(master)]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     deadline = time.monotonic() + 120
-    while len(list((out / "parts").glob("*.json"))) < 40 and p.poll() is None and time.monotonic() < deadline:
+    while len(list((out / "parts").glob("*.json"))) < 30 and p.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert p.poll() is None, "the sweep finished before it could be interrupted"
     p.send_signal(signal.SIGINT)
@@ -224,7 +224,7 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(spec200, ser
     assert "--resume" in err
     assert not (out / "results.parquet").exists()
     first = json.loads((out / "sweep.json").read_text())
-    assert first["interrupted"] and 40 <= first["executed"] < 200
+    assert first["interrupted"] and 30 <= first["executed"] < 200
     before = {q.name: (q.stat().st_ino, q.stat().st_mtime_ns) for q in (out / "parts").glob("*.json")}
     done = len(before)
     # without --resume the output directory is refused
@@ -259,7 +259,7 @@ def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(spec200, serial2
         th = threading.Thread(target=sweep)
         th.start()
         deadline = time.monotonic() + 120
-        while len(list((out / "parts").glob("*.json"))) < 50 and th.is_alive() and time.monotonic() < deadline:
+        while len(list((out / "parts").glob("*.json"))) < 30 and th.is_alive() and time.monotonic() < deadline:
             time.sleep(0.02)
         assert th.is_alive(), "the sweep finished before a worker could be killed"
         victim = sorted(pids.values())[0]
@@ -282,3 +282,16 @@ def test_the_chunk_size_changes_no_bit(spec200, serial200, master, tmp_path):
     assert s["executed"] == 200
     assert len(list((tmp_path / "o" / "parts").glob("*.json"))) == 29          # ceil(200 / 7) tasks
     _same_results(serial200, tmp_path / "o" / "results.parquet")
+
+
+def test_the_csv_is_read_exactly(master, tmp_path):
+    """The master's CSV read by the sweep (Arrow) gives the bits Python's float() gives."""
+    s = load(ROOT / "studies" / "sweeps" / "example.toml")
+    job = runner.Job.from_spec(s, str(master))
+    r = subprocess.run(runner.command(job, dict(s.runs())[7], Path("-")), capture_output=True, check=True)
+    header, data = runner.parse_csv(r.stdout)
+    lines = r.stdout.decode().splitlines()
+    assert header == lines[0].split(",")
+    exact = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
+    assert data.shape == exact.shape and data.shape[0] > 1000
+    assert np.array_equal(data.view(np.uint64), exact.view(np.uint64))
