@@ -316,11 +316,11 @@ def main() -> None:
                      f"{'—' if ov_ is None else f'{ov_ * 1e3:.1f}'} | {mem} |")
         b = sw["rows"][0]
         L += ["", f"CPU per run of the master alone: {b['cpu_s_per_run'] * 1e3:.1f} ms ({sw['steps_per_run']} coupled steps "
-              f"of which the stepping is well under 1 ms: the rest is process start, unzipping and loading the FMUs, "
-              f"writing the CSV). Results Parquet: {sw['parquet_bytes_per_run']:.0f} B per run; optional time series "
+              f"at 1 ms, under 0.4 ms of stepping: the rest is process start, loading the FMUs from the extraction "
+              f"cache (`--fmu-cache`), instantiation, writing the CSV). Results Parquet: {sw['parquet_bytes_per_run']:.0f} B per run; optional time series "
               f"({sw['timeseries_columns']} columns): {sw['timeseries_bytes_per_run'] / 1024:.0f} KiB per run. Dask results "
               f"identical to the serial run byte for byte: {sw['dask_equals_serial_bytes']}."]
-        w2 = next((x for x in sw["rows"] if x["mode"].endswith("2 workers")), None)
+        w2 = next((x for x in sw["rows"] if "2 workers" in x["mode"] and "chunk" not in x["mode"]), None)
         ser = next((x for x in sw["rows"] if x["mode"] == "serial"), None)
         if w2 and ser:
             summary.append(f"sweeps: bare master {b['runs_per_s']:.1f} runs/s, serial engine {ser['runs_per_s']:.1f}, "

@@ -4,7 +4,8 @@
 * bare: each run's ``fmu-master simulate`` command in a plain loop (no Python parsing, no
   metrics): what the Rust master alone costs per run;
 * serial: ``scripts/sweep.py --serial`` (the engine without Dask: master + CSV + metrics);
-* Dask LocalCluster with 1 worker and with 2 workers (one process each, one thread).
+* Dask LocalCluster with 1 worker and with 2 workers (one process each, one thread), and 2
+  workers with 8 runs per task (``--chunk 8``).
 
 Reported: runs per second, worker-seconds per run, the engine's overhead per run (worker
 time beyond the runs themselves: scheduling, transfer, idle), CPU per run of the master, peak
@@ -71,16 +72,16 @@ def main() -> int:
         rows.append({**s, "mode": "serial"})
         from distributed import Client, LocalCluster
         import psutil
-        for n in (1, 2):
-            C.progress(f"sweep: Dask LocalCluster, {n} worker(s)")
+        for n, chunk in ((1, 1), (2, 1), (2, 8)):
+            C.progress(f"sweep: Dask LocalCluster, {n} worker(s), {chunk} run(s) per task")
             with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                               silence_logs=logging.ERROR) as cl, Client(cl) as client:
-                s = engine.run(spec, tmp / f"w{n}", master=master, client=client, **quiet)
+                s = engine.run(spec, tmp / f"w{n}c{chunk}", master=master, client=client, chunk=chunk, **quiet)
                 rss = client.run(lambda: psutil.Process().memory_info().rss)
-            rows.append({**s, "mode": f"LocalCluster, {n} worker{'s' if n > 1 else ''}",
+            rows.append({**s, "mode": f"LocalCluster, {n} worker{'s' if n > 1 else ''}" + (f", --chunk {chunk}" if chunk > 1 else ""),
                          "worker_rss_mib": max(rss.values()) / 2**20})
         same = all((tmp / d / "results.parquet").read_bytes() == (tmp / "serial" / "results.parquet").read_bytes()
-                   for d in ("w1", "w2"))
+                   for d in ("w1c1", "w2c1", "w2c8"))
         size = (tmp / "serial" / "results.parquet").stat().st_size
         # the optional time series: 10 runs with output.timeseries = true, every output recorded
         raw = copy.deepcopy(spec.raw)

@@ -39,7 +39,9 @@ def main(argv=None) -> int:
     where.add_argument("--serial", action="store_true", help="no Dask: run every run here, in order")
     ap.add_argument("--out", type=Path, help="output directory (default: out/sweeps/<spec name>)")
     ap.add_argument("--resume", action="store_true", help="continue the sweep in --out, skipping finished runs")
-    ap.add_argument("--chunk", type=int, default=1, help="runs per Dask task (default 1; larger for 1e5+ runs)")
+    ap.add_argument("--chunk", type=int, default=8,
+                    help="runs per Dask task, the unit of resume (default 8: Dask's cost per task is then paid once "
+                         "per 8 runs; 100 or more for 1e5+ runs)")
     ap.add_argument("--master", type=Path, help="the fmu-master binary (default: target/release/fmu-master)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--check", action="store_true", help="validate the spec, print the run count, run nothing")

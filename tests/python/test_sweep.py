@@ -212,10 +212,11 @@ def test_two_workers_give_the_serial_results_bit_for_bit(spec200, serial200, mas
 
 def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(spec200, serial200, master, tmp_path):
     out = tmp_path / "o"
-    cmd = [sys.executable, str(SWEEP), str(spec200), "--out", str(out), "--workers", "2", "--master", str(master)]
+    cmd = [sys.executable, str(SWEEP), str(spec200), "--out", str(out), "--workers", "2", "--master", str(master),
+           "--chunk", "4"]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     deadline = time.monotonic() + 120
-    while len(list((out / "parts").glob("*.json"))) < 30 and p.poll() is None and time.monotonic() < deadline:
+    while len(list((out / "parts").glob("*.json"))) < 8 and p.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert p.poll() is None, "the sweep finished before it could be interrupted"
     p.send_signal(signal.SIGINT)
@@ -226,7 +227,8 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(spec200, ser
     first = json.loads((out / "sweep.json").read_text())
     assert first["interrupted"] and 30 <= first["executed"] < 200
     before = {q.name: (q.stat().st_ino, q.stat().st_mtime_ns) for q in (out / "parts").glob("*.json")}
-    done = len(before)
+    done = sum(len(json.loads(q.read_text())) for q in (out / "parts").glob("*.json"))
+    assert done == first["executed"]
     # without --resume the output directory is refused
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 2 and "--resume" in r.stderr
@@ -236,7 +238,8 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(spec200, ser
     assert second["finished_before"] == done and second["executed"] == 200 - done      # nothing redone
     after = {q.name: (q.stat().st_ino, q.stat().st_mtime_ns) for q in (out / "parts").glob("*.json")}
     assert all(after[k] == v for k, v in before.items())                              # parts untouched
-    assert len(after) == 200
+    ids = [r["run"] for q in (out / "parts").glob("*.json") for r in json.loads(q.read_text())]
+    assert sorted(ids) == list(range(200))
     _same_results(serial200, out / "results.parquet")
 
 
