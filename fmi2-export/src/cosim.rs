@@ -19,36 +19,39 @@ fn time_slack(a: f64, b: f64) -> f64 {
 /// [`TIME_TOLERANCE`] (relative) of the FMU's time is taken as the master's clock; the FMU's time
 /// becomes exactly `current + h`. The step is synchronous (never `fmi2Pending`).
 pub unsafe fn do_step<M: Model>(c: fmi2Component, current: f64, h: f64, _no_set_prior: fmi2Boolean) -> fmi2Status {
-    guard::<M>(c, "fmi2DoStep", allowed::DO_STEP, |inst| {
-        inst.log_call(|| format!("fmi2DoStep(currentCommunicationPoint={current}, communicationStepSize={h})"));
-        if !current.is_finite() {
-            return reject(format!("currentCommunicationPoint = {current} is not finite"));
+    guard::<M>(c, "fmi2DoStep", allowed::DO_STEP, |inst| step(inst, current, h))
+}
+
+/// The body of `fmi2DoStep` / `fmi3DoStep` on a guarded instance (see [`do_step`]).
+pub fn step<M: Model>(inst: &mut crate::instance::Instance<M>, current: f64, h: f64) -> Result<fmi2Status, Fail> {
+    inst.log_call(|| format!("fmi2DoStep(currentCommunicationPoint={current}, communicationStepSize={h})"));
+    if !current.is_finite() {
+        return reject(format!("currentCommunicationPoint = {current} is not finite"));
+    }
+    if !(h.is_finite() && h > 0.0) {
+        return reject(format!("communicationStepSize = {h} must be finite and > 0"));
+    }
+    if (current - inst.time).abs() > time_slack(current, inst.time) {
+        return reject(format!(
+            "currentCommunicationPoint = {current} but the FMU is at t = {} (difference {:e} exceeds the tolerance {:e}; this FMU does not roll back)",
+            inst.time,
+            current - inst.time,
+            time_slack(current, inst.time)
+        ));
+    }
+    let end = current + h;
+    if !end.is_finite() {
+        return reject(format!("currentCommunicationPoint + communicationStepSize = {current:e} + {h:e} is not finite"));
+    }
+    if let Some(stop) = inst.stop_time {
+        if end > stop + time_slack(end, stop) {
+            return reject(format!("step to t = {end} goes beyond stopTime = {stop} set in fmi2SetupExperiment"));
         }
-        if !(h.is_finite() && h > 0.0) {
-            return reject(format!("communicationStepSize = {h} must be finite and > 0"));
-        }
-        if (current - inst.time).abs() > time_slack(current, inst.time) {
-            return reject(format!(
-                "currentCommunicationPoint = {current} but the FMU is at t = {} (difference {:e} exceeds the tolerance {:e}; this FMU does not roll back)",
-                inst.time,
-                current - inst.time,
-                time_slack(current, inst.time)
-            ));
-        }
-        let end = current + h;
-        if !end.is_finite() {
-            return reject(format!("currentCommunicationPoint + communicationStepSize = {current:e} + {h:e} is not finite"));
-        }
-        if let Some(stop) = inst.stop_time {
-            if end > stop + time_slack(end, stop) {
-                return reject(format!("step to t = {end} goes beyond stopTime = {stop} set in fmi2SetupExperiment"));
-            }
-        }
-        inst.model.do_step(current, h).map_err(|e| Fail::Broken(format!("step from t = {current} by {h} failed: {e}")))?;
-        crate::model_exchange::check_states_finite(&inst.model).map_err(|e| Fail::Broken(format!("step from t = {current} by {h} failed: {e}")))?;
-        inst.time = end;
-        Ok(fmi2OK)
-    })
+    }
+    inst.model.do_step(current, h).map_err(|e| Fail::Broken(format!("step from t = {current} by {h} failed: {e}")))?;
+    crate::model_exchange::check_states_finite(&inst.model).map_err(|e| Fail::Broken(format!("step from t = {current} by {h} failed: {e}")))?;
+    inst.time = end;
+    Ok(fmi2OK)
 }
 
 /// `fmi2CancelStep`: there is never a step in progress.

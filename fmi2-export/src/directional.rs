@@ -119,6 +119,47 @@ pub fn directional<M: Model>(model: &M, interface: Interface, unknowns: &[fmi2Va
     Ok(())
 }
 
+/// The adjoint product `out = J^T * seed` (FMI 3.0 `fmi3GetAdjointDerivative`): `seed` has
+/// one element per unknown, `out` one per known, `out[k] = sum_i seed[i] J[i][k]`, from the same
+/// partials and the same checks as [`directional`]; `out` is written only when the whole call
+/// succeeds.
+pub fn adjoint<M: Model>(model: &M, interface: Interface, unknowns: &[fmi2ValueReference], knowns: &[fmi2ValueReference], seed: &[f64], out: &mut [f64]) -> Result<(), Fail> {
+    let urows = unknowns.iter().enumerate().map(|(i, &r)| check_unknown::<M>(r, i)).collect::<Result<Vec<_>, _>>()?;
+    let krows = knowns.iter().enumerate().map(|(i, &r)| check_known::<M>(r, i, interface)).collect::<Result<Vec<_>, _>>()?;
+    for (i, (&x, v)) in seed.iter().zip(&urows).enumerate() {
+        if !x.is_finite() {
+            return reject(format!("seed[{i}] = {x} (for `{}`, vr {}) is not finite", v.name, unknowns[i]));
+        }
+    }
+    let mut result = vec![0.0; knowns.len()];
+    for (k, (&kr, kv)) in knowns.iter().zip(&krows).enumerate() {
+        let mut sum = 0.0;
+        for ((&ur, uv), &x) in unknowns.iter().zip(&urows).zip(seed) {
+            let d = model
+                .partial_derivative(ur, kr)
+                .map_err(|e| Fail::Reject(format!("partial derivative of `{}` (vr {ur}) with respect to `{}` (vr {kr}): {e}", uv.name, kv.name)))?;
+            if !d.is_finite() {
+                return reject(format!("partial derivative of `{}` (vr {ur}) with respect to `{}` (vr {kr}) = {d} is not finite at the current operating point", uv.name, kv.name));
+            }
+            sum += x * d;
+        }
+        if !sum.is_finite() {
+            return reject(format!("sensitivity[{k}] (`{}`, vr {kr}) = {sum} is not finite (seed = {seed:?})", kv.name));
+        }
+        result[k] = sum;
+    }
+    out.copy_from_slice(&result);
+    Ok(())
+}
+
+/// Whether `interface` of `M` declares directional (and so adjoint) derivatives.
+pub fn provided<M: Model>(interface: Interface) -> bool {
+    match interface {
+        Interface::CoSimulation => M::info().co_simulation.provides_directional_derivative,
+        Interface::ModelExchange => M::info().model_exchange.is_some_and(|me| me.provides_directional_derivative),
+    }
+}
+
 /// `fmi2GetDirectionalDerivative`: `dvUnknown = J * dvKnown` (see the module documentation).
 pub unsafe fn get_directional_derivative<M: Model>(
     c: fmi2Component,

@@ -68,24 +68,34 @@ pub unsafe fn instantiate<M: Model>(
             }
             Ok(_) => {}
         }
-        let inst = Box::new(Instance::<M> {
-            magic: INSTANCE_MAGIC,
-            logger: Logger::new(callbacks, cname, logging_on != fmi2False),
-            initial_logging_on: logging_on != fmi2False,
-            guid: expected_guid,
-            interface,
-            state: FmuState::Instantiated,
-            time: 0.0,
-            start_time: 0.0,
-            stop_time: None,
-            tolerance: None,
-            event_time: 0.0,
-            model: model_with_start_values::<M>(),
-            fmu_states: HashSet::new(),
-        });
-        inst.logger.log(fmi2OK, CAT_EVENTS, &format!("fmi2Instantiate: `{id}` instantiated for {} (GUID {expected_guid})", interface.name()));
-        Box::into_raw(inst) as fmi2Component
+        let logger = Logger::new(callbacks, cname, logging_on != fmi2False);
+        new_instance::<M>(logger, expected_guid, interface, "fmi2Instantiate")
     })
+}
+
+/// A new instance of `M` for `interface` (start values applied, state Instantiated) behind an
+/// FMI instance pointer; `guid` is the GUID (FMI 2.0) or instantiation token (FMI 3.0) the
+/// caller has checked. Shared by `fmi2Instantiate` and the `fmi3Instantiate*` functions.
+pub fn new_instance<M: Model>(logger: Logger, guid: &'static str, interface: Interface, func: &str) -> fmi2Component {
+    let logging_on = logger.logging_on;
+    let inst = Box::new(Instance::<M> {
+        magic: INSTANCE_MAGIC,
+        logger,
+        initial_logging_on: logging_on,
+        guid,
+        interface,
+        state: FmuState::Instantiated,
+        time: 0.0,
+        start_time: 0.0,
+        stop_time: None,
+        tolerance: None,
+        event_time: 0.0,
+        model: model_with_start_values::<M>(),
+        fmu_states: HashSet::new(),
+    });
+    let id = M::info().model_identifier;
+    inst.logger.log(fmi2OK, CAT_EVENTS, &format!("{func}: `{id}` instantiated for {} (GUID {guid})", interface.name()));
+    Box::into_raw(inst) as fmi2Component
 }
 
 /// `fmi2FreeInstance`. NULL is ignored.

@@ -17,9 +17,23 @@ pub const CAT_WARNING: usize = 1;
 pub const CAT_EVENTS: usize = 2;
 pub const CAT_CALLS: usize = 3;
 
+/// The FMI 3.0 `fmi3LogMessageCallback` (not variadic: the message is passed formatted).
+pub type Fmi3LogMessageCallback =
+    Option<unsafe extern "C" fn(environment: *mut std::os::raw::c_void, status: fmi2Status, category: fmi2String, message: fmi2String)>;
+
+/// Where messages go: the FMI 2.0 callbacks of `fmi2Instantiate`, or the FMI 3.0 callback
+/// and environment of `fmi3Instantiate*`. The runtime's messages are written once, with the
+/// FMI 2.0 function names; an FMI 3.0 sink passes each through `translate` (the FMI 3.0 runtime's
+/// name table), so an FMI 3.0 importer reads `fmi3GetFloat64: ...`, never an FMI 2.0 name.
+#[derive(Clone, Copy)]
+pub enum Sink {
+    Fmi2(fmi2CallbackFunctions),
+    Fmi3 { environment: *mut std::os::raw::c_void, callback: Fmi3LogMessageCallback, translate: fn(&str) -> String },
+}
+
 /// The environment's logger, a copy of the callbacks and the per-category switches.
 pub struct Logger {
-    pub callbacks: fmi2CallbackFunctions,
+    pub sink: Sink,
     pub instance_name: CString,
     pub logging_on: bool,
     pub enabled: [bool; LOG_CATEGORIES.len()],
@@ -27,7 +41,12 @@ pub struct Logger {
 
 impl Logger {
     pub fn new(callbacks: fmi2CallbackFunctions, instance_name: CString, logging_on: bool) -> Self {
-        Logger { callbacks, instance_name, logging_on, enabled: [logging_on; LOG_CATEGORIES.len()] }
+        Logger { sink: Sink::Fmi2(callbacks), instance_name, logging_on, enabled: [logging_on; LOG_CATEGORIES.len()] }
+    }
+
+    /// A logger for an FMI 3.0 instance (see [`Sink::Fmi3`]).
+    pub fn new_fmi3(environment: *mut std::os::raw::c_void, callback: Fmi3LogMessageCallback, translate: fn(&str) -> String, instance_name: CString, logging_on: bool) -> Self {
+        Logger { sink: Sink::Fmi3 { environment, callback, translate }, instance_name, logging_on, enabled: [logging_on; LOG_CATEGORIES.len()] }
     }
 
     /// Errors and warnings are always reported; other categories only when debug logging is on
@@ -37,7 +56,10 @@ impl Logger {
         if !always && !(self.logging_on && self.enabled[category]) {
             return;
         }
-        emit(&self.callbacks, &self.instance_name, status, LOG_CATEGORIES[category].name, message);
+        match self.sink {
+            Sink::Fmi2(callbacks) => emit(&callbacks, &self.instance_name, status, LOG_CATEGORIES[category].name, message),
+            Sink::Fmi3 { environment, callback, translate } => emit_fmi3(environment, callback, status, LOG_CATEGORIES[category].name, &translate(message)),
+        }
     }
 
     pub fn error(&self, message: &str) {
@@ -66,4 +88,14 @@ pub fn emit(callbacks: &fmi2CallbackFunctions, instance_name: &CString, status: 
             msg.as_ptr(),
         );
     }
+}
+
+/// Call an FMI 3.0 logger, if any. Interior NULs are replaced.
+pub fn emit_fmi3(environment: *mut std::os::raw::c_void, callback: Fmi3LogMessageCallback, status: fmi2Status, category: &str, message: &str) {
+    let Some(logger) = callback else { return };
+    let msg = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
+    let cat = CString::new(category).unwrap_or_default();
+    // SAFETY: `logger` is the environment's fmi3LogMessageCallback; the strings are valid,
+    // NUL-terminated and outlive the call.
+    unsafe { logger(environment, status, cat.as_ptr(), msg.as_ptr()) }
 }

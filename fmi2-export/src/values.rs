@@ -8,7 +8,7 @@ use crate::state::{FmuState, allowed};
 use crate::types::*;
 use model_description::{Access, BaseType, Causality, Variability, Variable};
 
-fn lookup<M: Model>(vr: fmi2ValueReference, want: BaseType) -> Result<&'static Variable<M>, Fail> {
+pub fn lookup<M: Model>(vr: fmi2ValueReference, want: BaseType) -> Result<&'static Variable<M>, Fail> {
     let vars = M::variables();
     let Some(v) = vars.get(vr as usize) else {
         return reject(format!("unknown value reference {vr} (`{}` has value references 0..={})", M::info().model_identifier, vars.len().saturating_sub(1)));
@@ -93,7 +93,7 @@ getter!(get_boolean, "fmi2GetBoolean", fmi2Boolean, Boolean, |x: bool| if x { fm
 /// The value of Real variable `v` (row `vr`) of `model`, or why it is not handed out: a
 /// non-finite value (e.g. `P_coil` = u^2/R_coil overflowing for u = 1e200) is an error naming
 /// the variable, never a value returned with fmi2OK.
-pub(crate) fn finite_real<M: Model>(model: &M, vr: fmi2ValueReference, v: &Variable<M>) -> Result<f64, Fail> {
+pub fn finite_real<M: Model>(model: &M, vr: fmi2ValueReference, v: &Variable<M>) -> Result<f64, Fail> {
     let Access::Real { get, .. } = v.access else {
         return reject(format!("value reference {vr} is `{}`, not a Real variable", v.name));
     };

@@ -15,3 +15,4 @@ pub mod variables;
 pub use model::QuarterCar;
 
 fmi2_export::export_fmi2!(QuarterCar);
+fmi3_export::export_fmi3!(QuarterCar);

@@ -14,3 +14,4 @@ pub mod waveform;
 pub use model::DamperRig;
 
 fmi2_export::export_fmi2!(DamperRig);
+fmi3_export::export_fmi3!(DamperRig);

@@ -24,7 +24,7 @@ pub const PLACEHOLDER_GUID: &str = "{00000000-0000-0000-0000-000000000000}";
 
 /// Formats 16 bytes as `{8-4-4-4-12}` lowercase hex, marked as an RFC 9562 version-8
 /// (custom, here: SHA-256 name-based) UUID.
-fn format_uuid(digest: &[u8]) -> String {
+pub(crate) fn format_uuid(digest: &[u8]) -> String {
     let mut b = [0u8; 16];
     b.copy_from_slice(&digest[..16]);
     b[6] = (b[6] & 0x0f) | 0x80; // version 8

@@ -13,6 +13,8 @@ pub mod variables;
 pub use variables::*;
 
 pub mod docs;
+pub mod fmi3;
+pub mod terminals;
 pub mod error;
 pub mod guid;
 pub mod package;

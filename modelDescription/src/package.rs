@@ -60,6 +60,9 @@ pub fn platform_library_extension(platform: &str) -> Option<&'static str> {
         "win64" | "win32" => Some("dll"),
         "linux64" | "linux32" => Some("so"),
         "darwin64" | "darwin32" => Some("dylib"),
+        "x86_64-linux" | "x86-linux" | "aarch64-linux" => Some("so"),
+        "x86_64-windows" | "x86-windows" => Some("dll"),
+        "x86_64-darwin" | "aarch64-darwin" => Some("dylib"),
         _ => None,
     }
 }
@@ -124,20 +127,95 @@ pub fn fmu_entries_with<M>(
     extra: &[(String, Vec<u8>)],
     doc: &DocContent,
 ) -> Result<Vec<(String, Vec<u8>)>, DescriptionError> {
-    let guid = guid(info, vars)?;
-    let xml = render_xml(info, vars, &guid)?;
+    fmu_entries_edition(info, vars, Edition::Fmi2, library, extra, doc)
+}
+
+/// Which FMI version an archive is packaged for: the same table, library and documentation,
+/// a different `modelDescription.xml` and platform folder names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Edition {
+    /// `dist/<id>.fmu`: FMI 2.0 ([`crate::xml`]), platform folders `linux64`, `win64`.
+    Fmi2,
+    /// `dist/fmi3/<id>.fmu`: FMI 3.0 ([`crate::fmi3`]), platform folders `x86_64-linux`,
+    /// `x86_64-windows`, `aarch64-linux`; `terminalsAndIcons/` ([`crate::terminals`]); the
+    /// icon `model.png` goes to `terminalsAndIcons/icon.png`.
+    Fmi3,
+}
+
+impl Edition {
+    /// The platform folder of this build in this edition.
+    pub fn native_platform(self) -> &'static str {
+        match self {
+            Edition::Fmi2 => platform_folder(),
+            Edition::Fmi3 => fmi3_platform(platform_folder()).unwrap_or("unknown-platform"),
+        }
+    }
+    /// The identification string (GUID or instantiation token) and the XML.
+    pub fn description<M>(self, info: &ModelInfo, vars: &[Variable<M>]) -> Result<(String, String), DescriptionError> {
+        match self {
+            Edition::Fmi2 => {
+                let g = guid(info, vars)?;
+                let xml = render_xml(info, vars, &g)?;
+                Ok((g, xml))
+            }
+            Edition::Fmi3 => {
+                let token = crate::fmi3::instantiation_token(info, vars)?;
+                let xml = crate::fmi3::render_fmi3_xml(info, vars, &token)?;
+                Ok((token, xml))
+            }
+        }
+    }
+}
+
+/// The FMI 3.0 platform tuple of an FMI 2.0 platform folder (`linux64` -> `x86_64-linux`).
+pub fn fmi3_platform(fmi2_folder: &str) -> Option<&'static str> {
+    match fmi2_folder {
+        "linux64" => Some("x86_64-linux"),
+        "linux32" => Some("x86-linux"),
+        "win64" => Some("x86_64-windows"),
+        "win32" => Some("x86-windows"),
+        "darwin64" => Some("x86_64-darwin"),
+        _ => None,
+    }
+}
+
+/// The platform tuples the FMI 3.0 packager accepts for `--binary` besides the native one.
+pub const FMI3_PLATFORMS: &[&str] = &["x86_64-linux", "x86_64-windows", "aarch64-linux"];
+
+/// [`fmu_entries_with`] for `edition`.
+pub fn fmu_entries_edition<M>(
+    info: &ModelInfo,
+    vars: &[Variable<M>],
+    edition: Edition,
+    library: Vec<u8>,
+    extra: &[(String, Vec<u8>)],
+    doc: &DocContent,
+) -> Result<Vec<(String, Vec<u8>)>, DescriptionError> {
+    let (guid, xml) = edition.description(info, vars)?;
     let mut entries = BTreeMap::new();
     entries.insert("modelDescription.xml".to_string(), xml.into_bytes());
-    entries.insert(binary_entry(info.model_identifier), library);
+    entries.insert(platform_binary_entry(info.model_identifier, edition.native_platform())?, library);
     // reserved until the page is rendered, so an extra cannot take its path
     entries.insert(INDEX_ENTRY.to_string(), Vec::new());
+    let mut has_icon = false;
     for (path, bytes) in extra {
         check_entry_path(path)?;
+        let path = if edition == Edition::Fmi3 && path == "model.png" {
+            has_icon = true;
+            crate::terminals::ICON_ENTRY.to_string()
+        } else {
+            path.clone()
+        };
         if entries.insert(path.clone(), bytes.clone()).is_some() {
             return Err(DescriptionError::InvalidArchivePath {
                 path: path.clone(),
                 reason: "given twice (or clashes with a generated entry)".to_string(),
             });
+        }
+    }
+    if edition == Edition::Fmi3 {
+        if let Some(t) = crate::terminals::terminals_and_icons_xml(vars, has_icon)? {
+            entries.insert(crate::terminals::TERMINALS_ENTRY.to_string(), t.into_bytes());
         }
     }
     let others: Vec<&str> = entries
@@ -160,6 +238,28 @@ pub fn check_library(library: &[u8], platform: &str) -> Result<(), DescriptionEr
         reason,
     };
     let u16_at = |i: usize| library.get(i..i + 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
+    // FMI 3.0 platform tuples: the same checks as their FMI 2.0 folders; aarch64-linux is a
+    // 64-bit little-endian AArch64 (EM_AARCH64 = 183) ELF shared object.
+    let platform = match platform {
+        "x86_64-linux" => "linux64",
+        "x86-linux" => "linux32",
+        "x86_64-windows" => "win64",
+        "x86-windows" => "win32",
+        "x86_64-darwin" => "darwin64",
+        "aarch64-linux" => {
+            if library.len() < 20 || &library[..4] != b"\x7fELF" {
+                return Err(bad("the library is not an ELF file".to_string()));
+            }
+            if library[4] != 2 || library[5] != 1 || u16_at(16) != Some(3) || u16_at(18) != Some(183) {
+                return Err(bad(format!(
+                    "not a 64-bit little-endian AArch64 ELF shared object (class {}, data {}, type {:?}, machine {:?})",
+                    library[4], library[5], u16_at(16), u16_at(18)
+                )));
+            }
+            return Ok(());
+        }
+        other => other,
+    };
     match platform {
         "linux64" | "linux32" => {
             let (class, machine) = if platform == "linux64" { (2, 62) } else { (1, 3) };
@@ -283,6 +383,9 @@ pub struct PackageArgs {
     /// `--binary PLATFORM=FILE` (repeatable): the shared library of another platform, stored
     /// as `binaries/PLATFORM/<modelIdentifier>.<ext>`, e.g. `win64=target/win64/.../x.dll`.
     pub binaries: Vec<(String, PathBuf)>,
+    /// `--fmi3`: package the FMI 3.0 edition ([`Edition::Fmi3`]); `--binary` then takes FMI
+    /// 3.0 platform tuples ([`FMI3_PLATFORMS`]).
+    pub edition: Edition,
     /// `--help` was given.
     pub help: bool,
 }
@@ -295,13 +398,16 @@ impl Default for PackageArgs {
             library: None,
             extra: Vec::new(),
             binaries: Vec::new(),
+            edition: Edition::Fmi2,
             help: false,
         }
     }
 }
 
 /// Usage text of the packaging binaries.
-pub const USAGE: &str = "usage: [--out DIR] [--lib SHARED_LIBRARY] [--binary PLATFORM=FILE]... [--extra ARCHIVE_PATH=FILE]...\n  \
+pub const USAGE: &str = "usage: [--fmi3] [--out DIR] [--lib SHARED_LIBRARY] [--binary PLATFORM=FILE]... [--extra ARCHIVE_PATH=FILE]...\n  \
+    --fmi3      package the FMI 3.0 edition (platform tuples x86_64-linux, x86_64-windows, aarch64-linux;\n              \
+    terminalsAndIcons/; model.png becomes terminalsAndIcons/icon.png)\n  \
     --out DIR   where to write <modelIdentifier>.fmu and <modelIdentifier>/modelDescription.xml (default: dist)\n  \
     --lib FILE  the shared library to package (default: found next to this executable)\n  \
     --binary PLATFORM=FILE  also package FILE as the binary of PLATFORM (repeatable), e.g.\n              \
@@ -346,21 +452,39 @@ pub fn parse_args(args: impl IntoIterator<Item = String>) -> Result<PackageArgs,
             "--binary" => {
                 let spec = value()?;
                 match spec.split_once('=') {
-                    Some((platform, file)) if platform_library_extension(platform).is_some() && !file.is_empty() => {
-                        if platform == platform_folder() || parsed.binaries.iter().any(|(p, _)| p == platform) {
-                            return Err(usage(format!("--binary {platform}: that platform's binary is given twice")));
-                        }
+                    Some((platform, file)) if !platform.is_empty() && !file.is_empty() => {
                         parsed.binaries.push((platform.to_string(), PathBuf::from(file)));
                     }
-                    _ => {
-                        return Err(usage(format!(
-                            "--binary needs PLATFORM=FILE with an FMI 2.0 platform folder (win64, linux64, ...), got {spec:?}"
-                        )));
-                    }
+                    _ => return Err(usage(format!("--binary needs PLATFORM=FILE, got {spec:?}"))),
                 }
             }
+            "--fmi3" => parsed.edition = Edition::Fmi3,
             "--help" | "-h" => parsed.help = true,
             _ => return Err(usage(format!("unknown argument {arg:?}"))),
+        }
+    }
+    // the platform names depend on the edition (--fmi3 may come after --binary)
+    let native = parsed.edition.native_platform();
+    for (i, (platform, file)) in parsed.binaries.iter().enumerate() {
+        let known = match parsed.edition {
+            Edition::Fmi2 => platform_library_extension(platform).is_some() && fmi3_platform(platform).is_some(),
+            Edition::Fmi3 => FMI3_PLATFORMS.contains(&platform.as_str()),
+        };
+        if !known {
+            return Err(usage(match parsed.edition {
+                Edition::Fmi2 => format!(
+                    "--binary needs PLATFORM=FILE with an FMI 2.0 platform folder (win64, linux64, ...), got {:?}",
+                    format!("{platform}={}", file.display())
+                ),
+                Edition::Fmi3 => format!(
+                    "--fmi3 --binary needs PLATFORM=FILE with an FMI 3.0 platform tuple ({}), got {:?}",
+                    FMI3_PLATFORMS.join(", "),
+                    format!("{platform}={}", file.display())
+                ),
+            }));
+        }
+        if platform == native || parsed.binaries[..i].iter().any(|(p, _)| p == platform) {
+            return Err(usage(format!("--binary {platform}: that platform's binary is given twice")));
         }
     }
     Ok(parsed)
@@ -436,7 +560,8 @@ pub fn package_cli_with<M>(
         })?;
         Ok(bytes)
     };
-    let library_bytes = read_checked(&library, platform_folder())?;
+    let edition = args.edition;
+    let library_bytes = read_checked(&library, edition.native_platform())?;
     let mut all_extra = extra.to_vec();
     for (platform, file) in &args.binaries {
         all_extra.push((platform_binary_entry(info.model_identifier, platform)?, read_checked(file, platform)?));
@@ -445,10 +570,10 @@ pub fn package_cli_with<M>(
         let bytes = std::fs::read(file).map_err(|e| DescriptionError::io(file, &e))?;
         all_extra.push((path.clone(), bytes));
     }
-    let entries = fmu_entries_with(info, vars, library_bytes, &all_extra, doc)?;
+    let entries = fmu_entries_edition(info, vars, edition, library_bytes, &all_extra, doc)?;
     let fmu = args.out.join(format!("{}.fmu", info.model_identifier));
     write_file(&fmu, &zip_bytes(&entries)?)?;
-    let xml = render_xml(info, vars, &guid(info, vars)?)?;
+    let (_, xml) = edition.description(info, vars)?;
     let xml_path = args
         .out
         .join(info.model_identifier)

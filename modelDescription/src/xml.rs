@@ -79,16 +79,16 @@ pub fn initial_name(i: Initial) -> &'static str {
     }
 }
 
-fn bool_name(b: bool) -> &'static str {
+pub(crate) fn bool_name(b: bool) -> &'static str {
     if b { "true" } else { "false" }
 }
 
 /// Attribute list of one element: `(name, unescaped value)`.
-type Attrs = Vec<(&'static str, String)>;
+pub(crate) type Attrs = Vec<(&'static str, String)>;
 
 /// Thin layer over the event writer, so every element goes through one escaping path.
-struct Xml {
-    w: Writer<Vec<u8>>,
+pub(crate) struct Xml {
+    pub(crate) w: Writer<Vec<u8>>,
 }
 
 impl Xml {
@@ -100,19 +100,19 @@ impl Xml {
         }
         tag
     }
-    fn open(&mut self, name: &str, attrs: &Attrs) -> Result<(), DescriptionError> {
+    pub(crate) fn open(&mut self, name: &str, attrs: &Attrs) -> Result<(), DescriptionError> {
         Ok(self.w.write_event(Event::Start(Self::tag(name, attrs)))?)
     }
-    fn empty(&mut self, name: &str, attrs: &Attrs) -> Result<(), DescriptionError> {
+    pub(crate) fn empty(&mut self, name: &str, attrs: &Attrs) -> Result<(), DescriptionError> {
         Ok(self.w.write_event(Event::Empty(Self::tag(name, attrs)))?)
     }
-    fn close(&mut self, name: &str) -> Result<(), DescriptionError> {
+    pub(crate) fn close(&mut self, name: &str) -> Result<(), DescriptionError> {
         Ok(self.w.write_event(Event::End(BytesEnd::new(name)))?)
     }
 }
 
 /// Pushes `(key, value)` when `value` is not empty.
-fn push_text(attrs: &mut Attrs, key: &'static str, value: &str) {
+pub(crate) fn push_text(attrs: &mut Attrs, key: &'static str, value: &str) {
     if !value.is_empty() {
         attrs.push((key, value.to_string()));
     }
@@ -226,7 +226,7 @@ fn write_co_simulation(xml: &mut Xml, info: &ModelInfo) -> Result<(), Descriptio
     xml.empty("CoSimulation", &attrs)
 }
 
-fn write_units(xml: &mut Xml, units: &[&'static Unit]) -> Result<(), DescriptionError> {
+pub(crate) fn write_units(xml: &mut Xml, units: &[&'static Unit]) -> Result<(), DescriptionError> {
     if units.is_empty() {
         return Ok(());
     }
@@ -251,7 +251,7 @@ fn write_units(xml: &mut Xml, units: &[&'static Unit]) -> Result<(), Description
     xml.close("UnitDefinitions")
 }
 
-fn write_log_categories(xml: &mut Xml, info: &ModelInfo) -> Result<(), DescriptionError> {
+pub(crate) fn write_log_categories(xml: &mut Xml, info: &ModelInfo) -> Result<(), DescriptionError> {
     if info.log_categories.is_empty() {
         return Ok(());
     }
@@ -264,7 +264,7 @@ fn write_log_categories(xml: &mut Xml, info: &ModelInfo) -> Result<(), Descripti
     xml.close("LogCategories")
 }
 
-fn write_default_experiment(xml: &mut Xml, info: &ModelInfo) -> Result<(), DescriptionError> {
+pub(crate) fn write_default_experiment(xml: &mut Xml, info: &ModelInfo) -> Result<(), DescriptionError> {
     let de = &info.default_experiment;
     let mut attrs = Attrs::new();
     for (key, value) in [
