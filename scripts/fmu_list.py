@@ -27,6 +27,11 @@ class Fmu:
         """``dist/<model>.fmu``."""
         return DIST / f"{self.model}.fmu"
 
+    @property
+    def fmi3_path(self) -> Path:
+        """``dist/fmi3/<model>.fmu``: the FMI 3.0 edition (same library, docs/fmi3.md)."""
+        return DIST / "fmi3" / f"{self.model}.fmu"
+
 
 def parse(text: str) -> tuple[Fmu, ...]:
     out = []

@@ -12,8 +12,8 @@ Static (no Wine):
 * it imports no inexact math function from ``msvcrt.dll`` (whose ``exp``/``sin``/``cos``
   differ between Windows versions and Wine): the physics uses the pure-Rust ``libm`` crate
   (``MSVCRT_MATH_ALLOWED`` are operations with exact results where they are used);
-* its export table has every function of ``tests/fmi2-functions.txt`` (the list the linux64
-  symbol test reads) and no other ``fmi2*`` name.
+* its export table has every function of ``tests/fmi-functions.txt`` (the list the linux64
+  symbol test reads: FMI 2.0 and FMI 3.0) and no other ``fmi2*``/``fmi3*`` name.
 
 Under Wine (tolerance: none, every comparison is bit for bit or text for text):
 
@@ -51,7 +51,7 @@ from conftest import ROOT
 
 #: every shipped FMU (fmus.txt, the one list): model -> dist/<model>.fmu
 FMUS = {f.model: f.path for f in cosim.FMUS}
-FUNCTIONS_FILE = ROOT / "tests" / "fmi2-functions.txt"
+FUNCTIONS_FILE = ROOT / "tests" / "fmi-functions.txt"
 #: DLLs a win64 FMU may import: Windows 10+ system DLLs only (lower case)
 ALLOWED_IMPORTS = {"kernel32.dll", "ntdll.dll", "msvcrt.dll", "advapi32.dll", "userenv.dll",
                    "ws2_32.dll", "bcryptprimitives.dll", "api-ms-win-core-synch-l1-2-0.dll"}
@@ -85,7 +85,7 @@ def listed_functions() -> set[str]:
         if line and not line.startswith("#"):
             group, name = line.split()
             names.add(name)
-    assert len(names) >= 34, f"{FUNCTIONS_FILE}: only {len(names)} functions"
+    assert len(names) >= 34 + 75, f"{FUNCTIONS_FILE}: only {len(names)} functions"
     return names
 
 
@@ -214,10 +214,10 @@ def test_msvcrt_pow_only_computes_powers_of_two(dll, tmp_path):
             f"{name}: pow called with an unproven base or exponent:\n" + "\n".join(asm[i - 6:i + 1])
 
 
-def test_dll_exports_exactly_the_listed_fmi2_functions(dll):
+def test_dll_exports_exactly_the_listed_fmi2_and_fmi3_functions(dll):
     name, _, path = dll
     exported = exports(objdump_p(path))
-    fmi2 = [e for e in exported if e.startswith("fmi2")]
+    fmi2 = [e for e in exported if e.startswith(("fmi2", "fmi3"))]
     listed = listed_functions()
     assert len(fmi2) == len(set(fmi2)), f"{name}: duplicate exports"
     assert not listed - set(fmi2), f"{name}: does not export {sorted(listed - set(fmi2))}"

@@ -7,8 +7,8 @@
 //! * `<modelIdentifier>` is the one of `<CoSimulation>` and of `<ModelExchange>` in the XML
 //!   (both interfaces, one library), `fmiVersion="2.0"`;
 //! * `nm -D --defined-only` lists every FMI 2.0 function of both interfaces (the groups
-//!   `common`, `cs` and `me` of `tests/fmi2-functions.txt`) as a text symbol (`T`), and no other
-//!   `fmi2*` symbol;
+//!   `common`, `cs` and `me` of `tests/fmi-functions.txt`) and every FMI 3.0 function (group
+//!   `fmi3`) as a text symbol (`T`), and no other `fmi2*`/`fmi3*` symbol: the exact union;
 //! * the library needs nothing beyond the C runtime (`readelf -d` NEEDED entries).
 
 use integration_tests::{extract, fmu, fmu_names, xml_attr};
@@ -16,15 +16,15 @@ use std::collections::BTreeSet;
 use std::process::Command;
 
 /// Every function an FMU of this project exports (fmi2Functions.h), from the one shared list.
-const FUNCTIONS: &str = include_str!("../fmi2-functions.txt");
+const FUNCTIONS: &str = include_str!("../fmi-functions.txt");
 
-/// `(group, name)` of every function in `tests/fmi2-functions.txt`.
+/// `(group, name)` of every function in `tests/fmi-functions.txt`.
 fn listed_functions() -> Vec<(&'static str, &'static str)> {
     FUNCTIONS
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty() && !l.starts_with('#'))
-        .map(|l| l.split_once(' ').unwrap_or_else(|| panic!("tests/fmi2-functions.txt: bad line {l:?}")))
+        .map(|l| l.split_once(' ').unwrap_or_else(|| panic!("tests/fmi-functions.txt: bad line {l:?}")))
         .collect()
 }
 
@@ -58,27 +58,28 @@ fn check_symbols(name: &str) {
     let id = xml_attr(&ex.model_description, "CoSimulation", "modelIdentifier").expect("modelIdentifier");
     let so = ex.shared_library(&id);
     let syms = defined_dynamic_symbols(&so);
-    let fmi2: Vec<&(String, String)> = syms.iter().filter(|(_, n)| n.starts_with("fmi2")).collect();
+    let fmi2: Vec<&(String, String)> = syms.iter().filter(|(_, n)| n.starts_with("fmi2") || n.starts_with("fmi3")).collect();
     let exported: BTreeSet<&str> = fmi2.iter().map(|(_, n)| n.as_str()).collect();
     let listed = listed_functions();
-    for group in ["common", "cs", "me"] {
-        assert!(listed.iter().any(|&(g, _)| g == group), "tests/fmi2-functions.txt lists no function of group `{group}`");
+    for group in ["common", "cs", "me", "fmi3"] {
+        assert!(listed.iter().any(|&(g, _)| g == group), "tests/fmi-functions.txt lists no function of group `{group}`");
     }
     assert_eq!(listed.iter().filter(|&&(g, _)| g == "me").count(), 10, "FMI 2.0 Model Exchange has ten functions of its own");
+    assert_eq!(listed.iter().filter(|&&(g, _)| g == "fmi3").count(), 75, "fmi3Functions.h declares 75 functions");
     let required: BTreeSet<&str> = listed.iter().map(|&(_, n)| n).collect();
     let missing: Vec<_> = required.difference(&exported).collect();
     let extra: Vec<_> = exported.difference(&required).collect();
     assert!(missing.is_empty(), "{name}: {} does not export {missing:?}", so.display());
-    assert!(extra.is_empty(), "{name}: {} exports fmi2 symbols that are not FMI 2.0 functions: {extra:?}", so.display());
+    assert!(extra.is_empty(), "{name}: {} exports fmi2/fmi3 symbols that are not FMI functions: {extra:?}", so.display());
     for (ty, n) in &fmi2 {
         assert_eq!(ty, "T", "{name}: {n} is a `{ty}` symbol, expected a global function in .text (`T`)");
     }
-    assert_eq!(fmi2.len(), required.len(), "{name}: some fmi2 symbol is defined more than once: {fmi2:?}");
+    assert_eq!(fmi2.len(), required.len(), "{name}: some fmi2/fmi3 symbol is defined more than once: {fmi2:?}");
 }
 
 /// Every FMU of `fmus.txt` (the one list).
 #[test]
-fn every_fmu_exports_exactly_the_fmi2_functions() {
+fn every_fmu_exports_exactly_the_fmi2_and_fmi3_functions() {
     for name in fmu_names() {
         check_symbols(name);
     }

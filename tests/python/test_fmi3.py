@@ -1,0 +1,358 @@
+"""The FMI 3.0 editions ``dist/fmi3/<model>.fmu`` of every FMU of fmus.txt against fmpy and
+against the FMI 2.0 editions (docs/fmi3.md).
+
+* ``fmpy.validation.validate_fmu``: zero problems;
+* the description declares the same variables (name, value reference, causality,
+  variability, unit, start, range) as the FMI 2.0 one, plus the independent variable ``time``;
+* the archive holds the *same* shared libraries as the FMI 2.0 edition (one library per platform
+  exports both APIs), ``terminalsAndIcons/terminalsAndIcons.xml`` with the mechanical and coil
+  terminals, and the icon;
+* fmpy runs in Co-Simulation and in Model Exchange (CVode and explicit Euler) give results
+  equal **to the last bit** to the FMI 2.0 edition's (same inputs, step, solver): tolerance 0;
+* FMU state get/set and serialize/deserialize reproduce a run bit for bit;
+* directional derivatives equal the FMI 2.0 ones bitwise, and adjoint derivatives are their
+  transpose (bitwise: unit seeds).
+"""
+
+from __future__ import annotations
+
+import shutil
+import zipfile
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3OK
+from fmpy.validation import validate_fmu
+
+import cosim
+
+FMUS = {f.model: f for f in cosim.FMUS}
+MODELS = sorted(FMUS)
+STOP = 2.0
+STEP = 1e-3
+
+
+def fmi3_path(model):
+    path = FMUS[model].fmi3_path
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run ./scripts/build", pytrace=False)
+    return path
+
+
+def fmi2_path(model):
+    path = FMUS[model].path
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run ./scripts/build", pytrace=False)
+    return path
+
+
+def signal(name: str, t: np.ndarray, k: int) -> np.ndarray:
+    """A smooth input for variable `name` (the k-th input), moderate for every model."""
+    w = 2 * np.pi * (k + 1)
+    table = {
+        "v_rel": 0.1 * np.sin(w * t),
+        "x_rel": 0.1 / w * (1 - np.cos(w * t)),
+        "u": 1.0 + 0.5 * np.sin(w * t),
+        "F": 200.0 * np.sin(w * t),
+        "F_d": 200.0 * np.sin(w * t),
+        "z_r": 0.01 * np.sin(w * t),
+    }
+    return table.get(name, 0.1 * np.sin(w * t))
+
+
+def inputs(model):
+    md = read_model_description(str(fmi2_path(model)))
+    names = [v.name for v in md.modelVariables if v.causality == "input"]
+    t = np.linspace(0.0, STOP, 401)
+    sig = np.zeros(len(t), dtype=[("time", float)] + [(n, float) for n in names])
+    sig["time"] = t
+    for k, n in enumerate(names):
+        sig[n] = signal(n, t, k)
+    return sig
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fmpy_validate_reports_no_problems(model):
+    problems = validate_fmu(str(fmi3_path(model)))
+    assert problems == [], f"{model}: {problems}"
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_same_variables_as_the_fmi2_edition(model):
+    md2 = read_model_description(str(fmi2_path(model)))
+    md3 = read_model_description(str(fmi3_path(model)))
+    assert md3.fmiVersion == "3.0" and md2.fmiVersion == "2.0"
+    assert md3.guid != md2.guid, "the instantiation token is derived from the FMI 3.0 XML"
+    type3 = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+
+    def row(v, fmi3):
+        return (v.name, v.valueReference, v.causality, v.variability, v.unit, v.start, v.min, v.max,
+                v.type if fmi3 else type3[v.type])
+
+    rows3 = [row(v, True) for v in md3.modelVariables if v.name != "time"]
+    assert rows3 == [row(v, False) for v in md2.modelVariables]
+    time = [v for v in md3.modelVariables if v.causality == "independent"]
+    assert [(v.name, v.valueReference, v.type, v.unit) for v in time] == [("time", len(md2.modelVariables), "Float64", "s")]
+    for a, b in (("coSimulation", "coSimulation"), ("modelExchange", "modelExchange")):
+        i2, i3 = getattr(md2, a), getattr(md3, b)
+        assert i3.modelIdentifier == i2.modelIdentifier == model
+        assert i3.canGetAndSetFMUstate and i3.canSerializeFMUstate and i3.providesDirectionalDerivatives
+        assert i3.providesAdjointDerivatives
+    # ModelStructure: the same unknowns and dependencies (FMI 2.0 by index, FMI 3.0 by reference)
+    def structure(md):
+        out = {}
+        for kind in ("outputs", "derivatives", "initialUnknowns"):
+            out[kind] = sorted((u.variable.name, tuple(sorted(d.name for d in (u.dependencies or []))))
+                               for u in getattr(md, kind))
+        return out
+
+    assert structure(md3) == structure(md2)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_archive_holds_the_fmi2_libraries_terminals_and_icon(model):
+    with zipfile.ZipFile(fmi2_path(model)) as z2, zipfile.ZipFile(fmi3_path(model)) as z3:
+        n3 = set(z3.namelist())
+        assert z3.read(f"binaries/x86_64-linux/{model}.so") == z2.read(f"binaries/linux64/{model}.so")
+        assert z3.read(f"binaries/x86_64-windows/{model}.dll") == z2.read(f"binaries/win64/{model}.dll")
+        if "model.png" in z2.namelist():
+            assert z3.read("terminalsAndIcons/icon.png") == z2.read("model.png")
+        assert "model.png" not in n3
+        assert not any(n.startswith(("binaries/linux64", "binaries/win64")) for n in n3)
+        root = ET.fromstring(z3.read("terminalsAndIcons/terminalsAndIcons.xml"))
+    assert root.tag == "fmiTerminalsAndIcons" and root.get("fmiVersion") == "3.0"
+    names = {v.name: v for v in read_model_description(str(fmi3_path(model))).modelVariables}
+    terminals = {t.get("name"): {m.get("memberName"): m.get("variableName") for m in t.iter("TerminalMemberVariable")}
+                 for t in root.iter("Terminal")}
+    for members in terminals.values():
+        assert all(v in names for v in members.values()), terminals
+    role = FMUS[model].role
+    mech = terminals.get("mechanical")
+    assert mech is not None, f"{model}: no mechanical terminal: {terminals}"
+    assert mech["v_rel"] == "v_rel" and mech["F"] in ("F", "F_d")
+    if "x_rel" in names:
+        assert mech["x_rel"] == "x_rel"
+    if role == "damper":
+        assert names["v_rel"].causality == "input" and names[mech["F"]].causality == "output"
+    else:
+        assert names["v_rel"].causality == "output" and names[mech["F"]].causality == "input"
+    assert ("coil" in terminals) == ("u" in names)
+    if "u" in names:
+        assert terminals["coil"] == {"u": "u"}
+
+
+RUNS = [("CoSimulation", None), ("ModelExchange", "CVode"), ("ModelExchange", "Euler")]
+
+
+@pytest.mark.parametrize("kind,solver", RUNS, ids=["cs", "me-cvode", "me-euler"])
+@pytest.mark.parametrize("model", MODELS)
+def test_fmpy_runs_equal_the_fmi2_edition_bitwise(model, kind, solver):
+    sig = inputs(model)
+    kw = {} if solver is None else {"solver": solver}
+    step = None if solver == "CVode" else STEP
+    r2, r3 = (simulate_fmu(str(p), fmi_type=kind, stop_time=STOP, output_interval=1e-2, step_size=step,
+                           input=sig, **kw) for p in (fmi2_path(model), fmi3_path(model)))
+    assert r2.dtype.names == r3.dtype.names and len(r2) == len(r3) > 100
+    worst = {n: float(np.max(np.abs(r2[n] - r3[n]))) for n in r2.dtype.names}
+    for n in r2.dtype.names:
+        assert np.array_equal(r2[n], r3[n]), f"{model} {kind} {solver}: {n} differs (max |diff| {worst[n]:g})"
+
+
+def _slave(model, tmp_path, fmi3=True, me=False):
+    path = fmi3_path(model) if fmi3 else fmi2_path(model)
+    md = read_model_description(str(path))
+    unzip = extract(str(path), unzipdir=str(tmp_path / f"{model}-{'3' if fmi3 else '2'}{'me' if me else 'cs'}"))
+    cls = (FMU3Model if me else FMU3Slave) if fmi3 else (FMU2Model if me else FMU2Slave)
+    fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=model, instanceName=model)
+    fmu.instantiate()
+    if fmi3:
+        fmu.enterInitializationMode(startTime=0.0)
+    else:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    reals = [v.valueReference for v in md.modelVariables if v.type in ("Real", "Float64") and v.causality != "independent"]
+    ins = [v.name for v in md.modelVariables if v.causality == "input"]
+    return fmu, vr, reals, ins
+
+
+def _steps(fmu, vr, ins, t0, n, fmi3):
+    rows = []
+    for i in range(n):
+        t = t0 + i * STEP
+        values = [float(signal(name, np.array([t]), k)[0]) for k, name in enumerate(ins)]
+        (fmu.setFloat64 if fmi3 else fmu.setReal)([vr[x] for x in ins], values)
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=STEP)
+    return rows
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fmu_state_round_trip_is_bitwise_and_matches_fmi2(model, tmp_path):
+    fmu, vr, reals, ins = _slave(model, tmp_path)
+    f2, vr2, reals2, _ = _slave(model, tmp_path, fmi3=False)
+    _steps(fmu, vr, ins, 0.0, 500, True)
+    _steps(f2, vr2, ins, 0.0, 500, False)
+    state = fmu.getFMUState()
+    blob = fmu.serializeFMUState(state)
+    _steps(fmu, vr, ins, 0.5, 500, True)
+    _steps(f2, vr2, ins, 0.5, 500, False)
+    end = fmu.getFloat64(reals)
+    assert end == f2.getReal(reals2), f"{model}: FMI 3.0 and FMI 2.0 differ after 1000 steps"
+    fmu.setFMUState(state)
+    _steps(fmu, vr, ins, 0.5, 500, True)
+    assert fmu.getFloat64(reals) == end, f"{model}: the restored state does not reproduce the run"
+    restored = fmu.deserializeFMUState(blob)
+    fmu.setFMUState(restored)
+    _steps(fmu, vr, ins, 0.5, 500, True)
+    assert fmu.getFloat64(reals) == end, f"{model}: the deserialized state does not reproduce the run"
+    # the FMI 2.0 edition's bytes are refused by the FMI 3.0 instance (other token), with fmi3Error
+    with pytest.raises(Exception, match="fmi3DeserializeFMUState"):
+        fmu.deserializeFMUState(f2.serializeFMUState(f2.getFMUState()))
+    fmu.freeFMUState(state)
+    fmu.freeFMUState(restored)
+    fmu.terminate()
+    fmu.freeInstance()
+    f2.terminate()
+    f2.freeInstance()
+
+
+@pytest.mark.parametrize("me", [False, True], ids=["cs", "me"])
+@pytest.mark.parametrize("model", MODELS)
+def test_directional_and_adjoint_derivatives_match_fmi2(model, me, tmp_path):
+    f3, vr, _, ins = _slave(model, tmp_path, me=me)
+    f2, _, _, _ = _slave(model, tmp_path, fmi3=False, me=me)
+    md = read_model_description(str(fmi3_path(model)))
+    values = [float(signal(n, np.array([0.3]), k)[0]) for k, n in enumerate(ins)]
+    f3.setFloat64([vr[n] for n in ins], values)
+    f2.setReal([vr[n] for n in ins], values)
+    unknowns = [u.variable.valueReference for u in md.outputs] + [u.variable.valueReference for u in md.derivatives]
+    knowns = [vr[n] for n in ins]
+    if me:
+        knowns += [d.variable.derivative.valueReference for d in md.derivatives]
+    jac3, jac2 = [], []
+    for k in knowns:
+        jac3.append(f3.getDirectionalDerivative(unknowns, [k], [1.0]))
+        jac2.append(f2.getDirectionalDerivative(unknowns, [k], [1.0]))
+    assert jac3 == jac2, f"{model}: FMI 3.0 directional derivatives differ from FMI 2.0's"
+    for i, u in enumerate(unknowns):
+        row = f3.getAdjointDerivative([u], knowns, [1.0], nSensitivity=len(knowns))
+        assert row == [jac3[k][i] for k in range(len(knowns))], f"{model}: adjoint row of vr {u}"
+    # a seed combination: J^T s = sum of s_i rows
+    s = [0.5 * (i + 1) for i in range(len(unknowns))]
+    adj = f3.getAdjointDerivative(unknowns, knowns, s, nSensitivity=len(knowns))
+    expect = [sum(si * jac3[k][i] for i, si in enumerate(s)) for k in range(len(knowns))]
+    assert np.allclose(adj, expect, rtol=1e-15, atol=0), (adj, expect)
+    for f in (f3, f2):
+        f.terminate()
+        f.freeInstance()
+
+
+# --- bad input: fmi3Error with a message naming the function, the variable and the value ------
+
+FMI3_ERROR = 3
+
+
+class Log:
+    """fmi3LogMessageCallback recorder."""
+
+    def __init__(self):
+        self.records = []
+
+    def __call__(self, env, status, category, message):
+        self.records.append((status, category.decode(), message.decode()))
+
+    def text(self):
+        return "\n".join(m for _, _, m in self.records)
+
+
+def _bare(model, tmp_path, log, me=False, init=True, **kw):
+    path = fmi3_path(model)
+    md = read_model_description(str(path))
+    unzip = extract(str(path), unzipdir=str(tmp_path / f"{model}-bad{'me' if me else 'cs'}"))
+    cls = FMU3Model if me else FMU3Slave
+    fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=model, instanceName=model)
+    fmu.instantiate(logMessage=log, **kw)
+    if init:
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.exitInitializationMode()
+    return fmu, md
+
+
+def _expect_error(log, call, function, *needles):
+    before = len(log.records)
+    with pytest.raises(Exception) as info:
+        call()
+    assert "status 3" in str(info.value) or "error" in str(info.value).lower(), info.value
+    new = log.records[before:]
+    text = "\n".join(m for _, _, m in new)
+    assert any(s >= FMI3_ERROR for s, _, _ in new), f"{function}: no error logged"
+    assert function in text, f"log does not name {function}:\n{text}"
+    for needle in needles:
+        assert needle in text, f"log lacks {needle!r}:\n{text}"
+    assert "fmi2" not in text and "FMI 2.0" not in text, f"an FMI 2.0 name in an FMI 3.0 message:\n{text}"
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_bad_values_are_fmi3_errors_naming_function_variable_value(model, tmp_path):
+    log = Log()
+    fmu, md = _bare(model, tmp_path, log)
+    n = len(md.modelVariables)
+    inp = next(v for v in md.modelVariables if v.causality == "input")
+    _expect_error(log, lambda: fmu.setFloat64([inp.valueReference], [float("nan")]), "fmi3SetFloat64", f"`{inp.name}`", "nan")
+    _expect_error(log, lambda: fmu.setFloat64([n + 5], [1.0]), "fmi3SetFloat64", f"{n + 5}")
+    _expect_error(log, lambda: fmu.getFloat64([n + 5]), "fmi3GetFloat64", f"{n + 5}")
+    _expect_error(log, lambda: fmu.setFloat64([n - 1], [2.5]), "fmi3SetFloat64", "`time`", "2.5")
+    assert fmu.getFloat64([n - 1]) == [0.0], "time after initialization"
+    _expect_error(log, lambda: fmu.getInt32([inp.valueReference]), "fmi3GetInt32", f"`{inp.name}`", "Float64")
+    _expect_error(log, lambda: fmu.getFloat32([inp.valueReference]), "fmi3GetFloat32", f"`{inp.name}`", "Float32")
+    _expect_error(log, lambda: fmu.getFloat64([inp.valueReference], nValues=2), "fmi3GetFloat64", "nValues = 2")
+    _expect_error(log, lambda: fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=-1.0), "fmi3DoStep", "-1")
+    _expect_error(log, lambda: fmu.enterConfigurationMode(), "fmi3EnterConfigurationMode", "structural parameters")
+    _expect_error(log, lambda: fmu.getClock([0]), "fmi3GetClock", "clocks")
+    _expect_error(log, lambda: fmu.enterEventMode(), "fmi3EnterEventMode", "hasEventMode = false")
+    _expect_error(log, lambda: fmu.fmi3EvaluateDiscreteStates(fmu.component), "fmi3EvaluateDiscreteStates", "providesEvaluateDiscreteStates")
+    _expect_error(log, lambda: fmu.enterInitializationMode(), "fmi3EnterInitializationMode", "StepMode")
+    # the instance is still usable after every rejection
+    fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
+    assert fmu.getFloat64([n - 1]) == [STEP]
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_every_bounded_parameter_rejects_a_value_outside(model, tmp_path):
+    log = Log()
+    fmu, md = _bare(model, tmp_path, log, init=False)
+    checked = 0
+    for v in md.modelVariables:
+        if v.causality != "parameter" or v.min is None:
+            continue
+        bad = float(v.min) - 1.0
+        setter, getter = (fmu.setFloat64, "fmi3SetFloat64") if v.type == "Float64" else (fmu.setInt32, "fmi3SetInt32")
+        value = bad if v.type == "Float64" else int(bad)
+        _expect_error(log, lambda: setter([v.valueReference], [value]), getter, f"`{v.name}`", f"{value}")
+        checked += 1
+    assert checked > 0, f"{model} has no bounded parameter"
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_instantiation_refuses_event_mode_and_a_foreign_token(model, tmp_path):
+    path = fmi3_path(model)
+    md = read_model_description(str(path))
+    unzip = extract(str(path), unzipdir=str(tmp_path / f"{model}-inst"))
+    log = Log()
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=model, instanceName=model)
+    with pytest.raises(Exception):
+        fmu.instantiate(logMessage=log, eventModeUsed=True)
+    assert "fmi3InstantiateCoSimulation" in log.text() and "eventModeUsed" in log.text(), log.text()
+    guid2 = read_model_description(str(fmi2_path(model))).guid
+    other = FMU3Slave(guid=guid2, unzipDirectory=unzip, modelIdentifier=model, instanceName=model)
+    with pytest.raises(Exception):
+        other.instantiate(logMessage=log)
+    assert guid2 in log.text() and "instantiationToken" in log.text(), log.text()
+    assert "fmi2" not in log.text()
