@@ -13,6 +13,7 @@ scaling the loop counts.
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
 import sys
@@ -159,6 +160,70 @@ def test_rejected_calls_change_nothing_in_a_coupled_run(damper_fmu, car_fmu):
     clean = _coupled(damper_fmu, car_fmu, steps, hostile=False)
     assert all(math.isfinite(x) for x in clean)
     assert _coupled(damper_fmu, car_fmu, steps, hostile=True) == clean
+
+
+def _fmi3_run(fmu_path: Path, me: bool, steps: int = 50) -> list[float]:
+    """The FMI 3.0 edition through fmpy's FMU3Slave / FMU3Model: instantiate, step (CS) or
+    Euler-integrate (ME), take, serialize, restore and free an FMU state, free and unload."""
+    import shutil
+    import tempfile
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Model, FMU3Slave
+
+    md = read_model_description(str(fmu_path))
+    tmp = tempfile.mkdtemp()
+    try:
+        unzip = extract(str(fmu_path), unzipdir=tmp)
+        ident = md.coSimulation.modelIdentifier
+        cls = FMU3Model if me else FMU3Slave
+        fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=ident, instanceName=ident)
+        errors = []
+        fmu.instantiate(loggingOn=True, logMessage=lambda env, status, cat, msg: errors.append(msg) if status >= FMI2_ERROR else None)
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.exitInitializationMode()
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        ins = [v.name for v in md.modelVariables if v.causality == "input"]
+        outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+        if me:
+            fmu.updateDiscreteStates()
+            fmu.enterContinuousTimeMode()
+            nx = fmu.getNumberOfContinuousStates()
+        out = []
+        state = None
+        for i in range(steps):
+            fmu.setFloat64([vr[n] for n in ins], [0.1 * math.sin(0.3 * i)] * len(ins))
+            if me:
+                x, dx = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
+                fmu.getContinuousStates(x, nx)
+                fmu.getContinuousStateDerivatives(dx, nx)
+                fmu.setTime((i + 1) * 1e-3)
+                fmu.setContinuousStates((ctypes.c_double * nx)(*[a + 1e-3 * b for a, b in zip(x, dx)]), nx)
+                fmu.completedIntegratorStep()
+            else:
+                fmu.doStep(currentCommunicationPoint=i * 1e-3, communicationStepSize=1e-3)
+            out.extend(fmu.getFloat64(outs))
+            if i == steps // 2:
+                state = fmu.getFMUState()
+                blob = fmu.serializeFMUState(state)
+        fmu.setFMUState(fmu.deserializeFMUState(blob, state))
+        fmu.freeFMUState(state)
+        fmu.terminate()
+        fmu.freeInstance()
+        assert not errors, errors
+        return out
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def test_fmi3_editions_load_step_free_cycles():
+    """The FMI 3.0 edition of each FMU of fmus.txt, Co-Simulation and Model Exchange, with FMU
+    state serialization: identical every time."""
+    for f in cosim.FMUS:
+        for me in (False, True):
+            first = _fmi3_run(f.fmi3_path, me)
+            assert all(math.isfinite(x) for x in first)
+            for _ in range(_n(10)):
+                assert _fmi3_run(f.fmi3_path, me) == first
 
 
 if __name__ == "__main__":

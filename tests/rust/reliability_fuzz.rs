@@ -306,3 +306,293 @@ fn random_call_sequences_keep_every_invariant() {
         }
     }
 }
+
+/// FMI 3.0 call sequences (the FMI 3.0 state machine) against the FMI 2.0 edition: random
+/// sequences of operations, each applied to an FMI 3.0 instance of `dist/fmi3/<fmu>.fmu` and,
+/// spelled in FMI 2.0, to an FMI 2.0 instance of `dist/<fmu>.fmu` (Co-Simulation and Model
+/// Exchange). Invariants after every operation: no crash; both editions return the same status
+/// (`fmi3OK`/`fmi3Error` exactly where FMI 2.0 gives `fmi2OK`/`fmi2Error`); every Float64/Real
+/// value reads the same bits in both (or both refuse); every error the FMI 3.0 instance logs
+/// starts with an `fmi3` function name and contains no FMI 2.0 name; FMI 3.0-only features
+/// (clocks, Configuration Mode, Float32, `fmi3EvaluateDiscreteStates`, `fmi3EnterStepMode`) are
+/// refused with `fmi3Error` and change nothing; `fmi3DoStep`'s out-parameters are false and
+/// `lastSuccessfulTime` is the end of an accepted step; the adjoint of a single pair is the
+/// directional derivative. `FUZZ3_CASES` sequences per FMU and interface (default 150), up to
+/// 40 operations.
+mod fmi3_mirror {
+    use super::*;
+    use integration_tests::fmi2_export::types::*;
+    use integration_tests::raw::{self, fmi3::Inst3};
+    use proptest::prelude::*;
+
+    #[derive(Clone, Debug)]
+    pub enum Op {
+        SetReal(usize, f64),
+        SetInteger(usize, i32),
+        EnterInit,
+        ExitInit,
+        Terminate,
+        Reset,
+        Step(f64),
+        GetState,
+        SetState,
+        Serialize,
+        Derivative(usize, usize),
+        EventMode,
+        Update,
+        ContinuousTime,
+        SetTime(f64),
+        SetStates(f64),
+        Completed,
+        Fmi3Only(u8),
+    }
+
+    fn value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            4 => -2.0..2.0f64,
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+            1 => Just(-1e300),
+            1 => Just(0.0),
+            1 => -2000.0..2000.0f64,
+        ]
+    }
+
+    pub fn op() -> impl Strategy<Value = Op> {
+        prop_oneof![
+            6 => (0..64usize, value()).prop_map(|(i, v)| Op::SetReal(i, v)),
+            1 => (0..8usize, -2..6i32).prop_map(|(i, v)| Op::SetInteger(i, v)),
+            2 => Just(Op::EnterInit),
+            2 => Just(Op::ExitInit),
+            1 => Just(Op::Terminate),
+            1 => Just(Op::Reset),
+            6 => prop_oneof![4 => Just(1e-3), 1 => Just(0.0), 1 => Just(-1e-3), 1 => Just(f64::NAN), 1 => Just(0.05)].prop_map(Op::Step),
+            1 => Just(Op::GetState),
+            1 => Just(Op::SetState),
+            1 => Just(Op::Serialize),
+            2 => (0..64usize, 0..64usize).prop_map(|(u, k)| Op::Derivative(u, k)),
+            1 => Just(Op::EventMode),
+            1 => Just(Op::Update),
+            2 => Just(Op::ContinuousTime),
+            2 => prop_oneof![Just(1e-3), Just(-1.0), Just(f64::NAN), Just(0.01)].prop_map(Op::SetTime),
+            2 => prop_oneof![Just(1.0), Just(1.01), Just(f64::NAN)].prop_map(Op::SetStates),
+            1 => Just(Op::Completed),
+            1 => (0..5u8).prop_map(Op::Fmi3Only),
+        ]
+    }
+
+    struct Pair {
+        f2: raw::Inst,
+        f3: Inst3,
+        reals: Vec<u32>,
+        settable: Vec<u32>,
+        integers: Vec<u32>,
+        nx: usize,
+        s2: fmi2FMUstate,
+        s3: *mut std::os::raw::c_void,
+        t: f64,
+        t_state: f64,
+    }
+
+    fn status_of(s: u32) -> &'static str {
+        match s {
+            0 => "OK",
+            3 => "Error",
+            _ => "other",
+        }
+    }
+
+    impl Pair {
+        fn new(name: &str, me: bool) -> Pair {
+            let fmu2 = raw::load(name);
+            let fmu3 = raw::fmi3::load(name);
+            let t2 = if me { fmi2ModelExchange } else { fmi2CoSimulation };
+            let f2 = raw::Inst::of_type(fmu2, &format!("{name}-mirror2"), t2, false);
+            let f3 = Inst3::new(fmu3, &format!("{name}-mirror3"), me);
+            assert!(!f3.c.is_null(), "fmi3Instantiate of {name} failed: {}", integration_tests::logcap::render(&f3.log.all()));
+            let vars = integration_tests::vr::variables(name);
+            let reals = vars.iter().filter(|v| v.base_type == "Real").map(|v| v.value_reference).collect();
+            let settable = vars.iter().filter(|v| v.base_type == "Real" && matches!(v.causality.as_str(), "input" | "parameter")).map(|v| v.value_reference).collect();
+            let integers = vars.iter().filter(|v| v.base_type == "Integer").map(|v| v.value_reference).collect();
+            let nx = fmu3.model_description.matches("<ContinuousStateDerivative ").count();
+            Pair { f2, f3, reals, settable, integers, nx, s2: std::ptr::null_mut(), s3: std::ptr::null_mut(), t: 0.0, t_state: 0.0 }
+        }
+
+        /// Apply `op` to both; `Err` on a broken invariant.
+        fn apply(&mut self, op: &Op) -> Result<(), String> {
+            let a3 = self.f3.api();
+            let a2 = self.f2.api();
+            let (c2, c3) = (self.f2.c, self.f3.c);
+            let before = self.f3.get_f64(&self.reals);
+            let (s2, s3): (u32, u32) = unsafe {
+                match *op {
+                    Op::SetReal(i, v) => {
+                        let vr = [self.settable[i % self.settable.len()]];
+                        (self.f2.set_real(&vr, &[v]), self.f3.set_f64(&vr, &[v]))
+                    }
+                    Op::SetInteger(i, v) => {
+                        if self.integers.is_empty() {
+                            return Ok(());
+                        }
+                        let vr = [self.integers[i % self.integers.len()]];
+                        (self.f2.set_integer(&vr, &[v]), self.f3.set_i32(&vr, &[v]))
+                    }
+                    Op::EnterInit => {
+                        let s = self.f2.setup(0.0, None);
+                        let s = if s == fmi2OK { self.f2.enter_init() } else { s };
+                        (s, self.f3.enter_init(0.0))
+                    }
+                    Op::ExitInit => (self.f2.exit_init(), (a3.fmi3ExitInitializationMode)(c3)),
+                    Op::Terminate => (self.f2.terminate(), (a3.fmi3Terminate)(c3)),
+                    Op::Reset => {
+                        self.t = 0.0;
+                        (self.f2.reset(), (a3.fmi3Reset)(c3))
+                    }
+                    Op::Step(h) => {
+                        let s2 = self.f2.do_step(self.t, h);
+                        let (s3, flags, last) = self.f3.do_step(self.t, h);
+                        if s3 == 0 {
+                            if flags != [0, 0, 0] || last.to_bits() != (self.t + h).to_bits() {
+                                return Err(format!("fmi3DoStep out-parameters {flags:?}, lastSuccessfulTime {last} after a step to {}", self.t + h));
+                            }
+                        }
+                        if s2 == 0 && s3 == 0 {
+                            self.t += h;
+                        }
+                        (s2, s3)
+                    }
+                    Op::GetState => {
+                        let r = (self.f2.get_state_into(&mut self.s2), (a3.fmi3GetFMUState)(c3, &mut self.s3));
+                        if r == (0, 0) {
+                            self.t_state = self.t;
+                        }
+                        r
+                    }
+                    Op::SetState => {
+                        if self.s2.is_null() || self.s3.is_null() {
+                            return Ok(());
+                        }
+                        let r = (self.f2.set_state(self.s2), (a3.fmi3SetFMUState)(c3, self.s3));
+                        if r == (0, 0) {
+                            self.t = self.t_state;
+                        }
+                        r
+                    }
+                    Op::Serialize => {
+                        if self.s3.is_null() {
+                            return Ok(());
+                        }
+                        let mut n = 0usize;
+                        let s = (a3.fmi3SerializedFMUStateSize)(c3, self.s3, &mut n);
+                        if s != 0 {
+                            return Err(format!("fmi3SerializedFMUStateSize of a live state: status {s}"));
+                        }
+                        let mut buf = vec![0u8; n];
+                        let s = (a3.fmi3SerializeFMUState)(c3, self.s3, buf.as_mut_ptr(), n);
+                        let s = if s == 0 { (a3.fmi3DeserializeFMUState)(c3, buf.as_ptr(), n, &mut self.s3) } else { s };
+                        (0, s)
+                    }
+                    Op::Derivative(u, k) => {
+                        let (u, k) = ([self.reals[u % self.reals.len()]], [self.reals[k % self.reals.len()]]);
+                        let mut d2 = [0.0];
+                        let s2 = (a2.fmi2GetDirectionalDerivative)(c2, u.as_ptr(), 1, k.as_ptr(), 1, [1.0].as_ptr(), d2.as_mut_ptr());
+                        let (s3, d3) = self.f3.directional(false, &u, &k, &[1.0], 1);
+                        let (sa, da) = self.f3.directional(true, &u, &k, &[1.0], 1);
+                        if sa != s3 || (s3 == 0 && (d3[0].to_bits() != d2[0].to_bits() || da[0].to_bits() != d3[0].to_bits())) {
+                            return Err(format!("derivative of {u:?} by {k:?}: FMI 2.0 {s2} {d2:?}, directional {s3} {d3:?}, adjoint {sa} {da:?}"));
+                        }
+                        (s2, s3)
+                    }
+                    Op::EventMode => (self.f2.enter_event_mode(), (a3.fmi3EnterEventMode)(c3)),
+                    Op::Update => (self.f2.new_discrete_states().0, self.f3.update_discrete_states().0),
+                    Op::ContinuousTime => (self.f2.enter_continuous_time_mode(), (a3.fmi3EnterContinuousTimeMode)(c3)),
+                    Op::SetTime(dt) => {
+                        let t = self.t + dt;
+                        let r = (self.f2.set_time(t), (a3.fmi3SetTime)(c3, t));
+                        if r == (0, 0) {
+                            self.t = t;
+                        }
+                        r
+                    }
+                    Op::SetStates(f) => {
+                        let (s, x) = self.f2.get_array(a2.fmi2GetContinuousStates, self.nx);
+                        if s != 0 {
+                            return Ok(());
+                        }
+                        let x: Vec<f64> = x.iter().map(|v| v * f).collect();
+                        (self.f2.set_continuous_states(&x), (a3.fmi3SetContinuousStates)(c3, x.as_ptr(), x.len()))
+                    }
+                    Op::Completed => {
+                        let (mut e, mut t) = (9u8, 9u8);
+                        (self.f2.completed_integrator_step().0, (a3.fmi3CompletedIntegratorStep)(c3, 1, &mut e, &mut t))
+                    }
+                    Op::Fmi3Only(k) => {
+                        let vr = [0u32];
+                        let s = match k {
+                            0 => (a3.fmi3GetClock)(c3, vr.as_ptr(), 1, [0u8].as_mut_ptr()),
+                            1 => (a3.fmi3EnterConfigurationMode)(c3),
+                            2 => (a3.fmi3GetFloat32)(c3, vr.as_ptr(), 1, [0f32].as_mut_ptr(), 1),
+                            3 => (a3.fmi3EvaluateDiscreteStates)(c3),
+                            _ => (a3.fmi3EnterStepMode)(c3),
+                        };
+                        let after = self.f3.get_f64(&self.reals);
+                        if s != 3 || after.0 != before.0 || after.1.iter().zip(&before.1).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                            return Err(format!("FMI 3.0-only call {k}: status {s}, values changed or readable differently"));
+                        }
+                        (3, 3)
+                    }
+                }
+            };
+            self.f2.log.new_messages();
+            for m in self.f3.log.new_messages() {
+                if m.level == log::Level::Error && (!m.message.starts_with("fmi3") || m.message.contains("fmi2") || m.message.contains("FMI 2.0")) {
+                    return Err(format!("FMI 3.0 error message not in FMI 3.0 terms: {}", m.message));
+                }
+            }
+            if status_of(s2) != status_of(s3) {
+                return Err(format!("{op:?}: FMI 2.0 status {s2}, FMI 3.0 status {s3}"));
+            }
+            let (g2, v2) = self.f2.get_real(&self.reals);
+            let (g3, v3) = self.f3.get_f64(&self.reals);
+            if g2 != g3 || (g2 == 0 && v2.iter().zip(&v3).any(|(a, b)| a.to_bits() != b.to_bits())) {
+                return Err(format!("after {op:?}: FMI 2.0 reads {g2} {v2:?}, FMI 3.0 reads {g3} {v3:?}"));
+            }
+            Ok(())
+        }
+    }
+
+    impl Drop for Pair {
+        fn drop(&mut self) {
+            unsafe {
+                if !self.s2.is_null() {
+                    self.f2.free_state(&mut self.s2);
+                }
+                if !self.s3.is_null() {
+                    (self.f3.api().fmi3FreeFMUState)(self.f3.c, &mut self.s3);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fmi3_call_sequences_mirror_fmi2() {
+        let cases: u32 = env_or("FUZZ3_CASES", 150);
+        for name in integration_tests::fmu_names() {
+            for me in [false, true] {
+                let config = Config { cases, failure_persistence: None, ..Config::default() };
+                let mut runner = TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &[13; 32]));
+                let result = runner.run(&proptest::collection::vec(op(), 1..40), |ops| {
+                    let mut p = Pair::new(name, me);
+                    for (i, o) in ops.iter().enumerate() {
+                        p.apply(o).map_err(|e| TestCaseError::fail(format!("{name} ({}) op {i}: {e}", if me { "ME" } else { "CS" })))?;
+                    }
+                    Ok(())
+                });
+                if let Err(e) = result {
+                    panic!("{e}");
+                }
+                println!("{name} {}: {cases} FMI 3.0 sequences mirror FMI 2.0", if me { "ME" } else { "CS" });
+            }
+        }
+    }
+}

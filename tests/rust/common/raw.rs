@@ -541,3 +541,244 @@ pub fn c_string(p: fmi2String) -> String {
     assert!(!p.is_null(), "NULL string");
     unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
 }
+
+/// The FMI 3.0 side of this loader: the packaged `dist/fmi3/<name>.fmu`, the functions the
+/// FMI 3.0 tests call (typed as in `fmi3Functions.h`; `fmi3Boolean` as `u8`), and an
+/// `fmi3LogMessageCallback` that forwards into [`crate::logcap`] with the instance name (passed
+/// as the instance environment) as target, so [`LogView`] reads FMI 3.0 messages too.
+pub mod fmi3 {
+    use super::*;
+    use std::os::raw::{c_char, c_uint, c_void};
+
+    pub type Status = c_uint;
+    pub type Instance = *mut c_void;
+    type Simple3 = unsafe extern "C" fn(Instance) -> Status;
+    type Log3 = unsafe extern "C" fn(*mut c_void, Status, *const c_char, *const c_char);
+    type InstantiateCS = unsafe extern "C" fn(
+        *const c_char,
+        *const c_char,
+        *const c_char,
+        u8,
+        u8,
+        u8,
+        u8,
+        *const u32,
+        usize,
+        *mut c_void,
+        Option<Log3>,
+        *const c_void,
+    ) -> Instance;
+    type InstantiateME = unsafe extern "C" fn(*const c_char, *const c_char, *const c_char, u8, u8, *mut c_void, Option<Log3>) -> Instance;
+    type EnterInit = unsafe extern "C" fn(Instance, u8, f64, f64, u8, f64) -> Status;
+    type GetF64 = unsafe extern "C" fn(Instance, *const u32, usize, *mut f64, usize) -> Status;
+    type SetF64 = unsafe extern "C" fn(Instance, *const u32, usize, *const f64, usize) -> Status;
+    type GetI32 = unsafe extern "C" fn(Instance, *const u32, usize, *mut i32, usize) -> Status;
+    type SetI32 = unsafe extern "C" fn(Instance, *const u32, usize, *const i32, usize) -> Status;
+    type GetF32 = unsafe extern "C" fn(Instance, *const u32, usize, *mut f32, usize) -> Status;
+    type GetClock = unsafe extern "C" fn(Instance, *const u32, usize, *mut u8) -> Status;
+    type DoStep3 = unsafe extern "C" fn(Instance, f64, f64, u8, *mut u8, *mut u8, *mut u8, *mut f64) -> Status;
+    type GetState = unsafe extern "C" fn(Instance, *mut *mut c_void) -> Status;
+    type SetState = unsafe extern "C" fn(Instance, *mut c_void) -> Status;
+    type Size = unsafe extern "C" fn(Instance, *mut c_void, *mut usize) -> Status;
+    type Ser = unsafe extern "C" fn(Instance, *mut c_void, *mut u8, usize) -> Status;
+    type De = unsafe extern "C" fn(Instance, *const u8, usize, *mut *mut c_void) -> Status;
+    type Deriv = unsafe extern "C" fn(Instance, *const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) -> Status;
+    type Update = unsafe extern "C" fn(Instance, *mut u8, *mut u8, *mut u8, *mut u8, *mut u8, *mut f64) -> Status;
+    type Completed = unsafe extern "C" fn(Instance, u8, *mut u8, *mut u8) -> Status;
+    type SetTime3 = unsafe extern "C" fn(Instance, f64) -> Status;
+    type SetArr = unsafe extern "C" fn(Instance, *const f64, usize) -> Status;
+    type GetArr = unsafe extern "C" fn(Instance, *mut f64, usize) -> Status;
+    type Count = unsafe extern "C" fn(Instance, *mut usize) -> Status;
+
+    /// The FMI 3.0 functions the tests call.
+    pub struct Api3 {
+        pub fmi3InstantiateCoSimulation: InstantiateCS,
+        pub fmi3InstantiateModelExchange: InstantiateME,
+        pub fmi3FreeInstance: unsafe extern "C" fn(Instance),
+        pub fmi3EnterInitializationMode: EnterInit,
+        pub fmi3ExitInitializationMode: Simple3,
+        pub fmi3Terminate: Simple3,
+        pub fmi3Reset: Simple3,
+        pub fmi3GetFloat64: GetF64,
+        pub fmi3SetFloat64: SetF64,
+        pub fmi3GetInt32: GetI32,
+        pub fmi3SetInt32: SetI32,
+        pub fmi3GetFloat32: GetF32,
+        pub fmi3GetClock: GetClock,
+        pub fmi3DoStep: DoStep3,
+        pub fmi3EnterStepMode: Simple3,
+        pub fmi3EnterConfigurationMode: Simple3,
+        pub fmi3EvaluateDiscreteStates: Simple3,
+        pub fmi3GetFMUState: GetState,
+        pub fmi3SetFMUState: SetState,
+        pub fmi3FreeFMUState: GetState,
+        pub fmi3SerializedFMUStateSize: Size,
+        pub fmi3SerializeFMUState: Ser,
+        pub fmi3DeserializeFMUState: De,
+        pub fmi3GetDirectionalDerivative: Deriv,
+        pub fmi3GetAdjointDerivative: Deriv,
+        pub fmi3EnterEventMode: Simple3,
+        pub fmi3UpdateDiscreteStates: Update,
+        pub fmi3EnterContinuousTimeMode: Simple3,
+        pub fmi3CompletedIntegratorStep: Completed,
+        pub fmi3SetTime: SetTime3,
+        pub fmi3SetContinuousStates: SetArr,
+        pub fmi3GetContinuousStateDerivatives: GetArr,
+        pub fmi3GetContinuousStates: GetArr,
+        pub fmi3GetNumberOfContinuousStates: Count,
+    }
+
+    macro_rules! load3 {
+        ($lib:expr; $($f:ident),* $(,)?) => {
+            Api3 { $(
+                $f: *unsafe { $lib.get(stringify!($f)) }
+                    .unwrap_or_else(|e| panic!("the shared library does not export {}: {e}", stringify!($f))),
+            )* }
+        };
+    }
+
+    /// A loaded FMI 3.0 edition (never unloaded).
+    pub struct Fmu3 {
+        pub name: String,
+        pub token: CString,
+        pub model_description: String,
+        pub api: Api3,
+        _extracted: crate::Extracted,
+        _lib: libloading::Library,
+    }
+    // SAFETY: as for `Fmu`.
+    unsafe impl Sync for Fmu3 {}
+    unsafe impl Send for Fmu3 {}
+
+    /// `dist/fmi3/<name>.fmu` (run `./scripts/build` first), extracted and loaded once per process.
+    pub fn load(name: &str) -> &'static Fmu3 {
+        static CACHE: OnceLock<Mutex<HashMap<String, &'static Fmu3>>> = OnceLock::new();
+        logcap::install();
+        let mut m = CACHE.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(f) = m.get(name) {
+            return f;
+        }
+        let path = crate::dist_dir().join("fmi3").join(format!("{name}.fmu"));
+        assert!(path.is_file(), "{} is missing: run ./scripts/build (it packages the FMI 3.0 editions into dist/fmi3/)", path.display());
+        let ex = crate::extract(&path);
+        let md = ex.model_description.clone();
+        let token = crate::xml_attr(&md, "fmiModelDescription", "instantiationToken").unwrap_or_else(|| panic!("{name}: no instantiationToken"));
+        let so = ex.dir.path().join("binaries").join("x86_64-linux").join(format!("{name}.so"));
+        // SAFETY: loading the FMU's shared library runs no user code besides its initializers.
+        let lib = unsafe { libloading::Library::new(&so) }.unwrap_or_else(|e| panic!("cannot load {}: {e}", so.display()));
+        let api = load3!(lib;
+            fmi3InstantiateCoSimulation, fmi3InstantiateModelExchange, fmi3FreeInstance, fmi3EnterInitializationMode,
+            fmi3ExitInitializationMode, fmi3Terminate, fmi3Reset, fmi3GetFloat64, fmi3SetFloat64, fmi3GetInt32,
+            fmi3SetInt32, fmi3GetFloat32, fmi3GetClock, fmi3DoStep, fmi3EnterStepMode, fmi3EnterConfigurationMode,
+            fmi3EvaluateDiscreteStates, fmi3GetFMUState, fmi3SetFMUState, fmi3FreeFMUState, fmi3SerializedFMUStateSize,
+            fmi3SerializeFMUState, fmi3DeserializeFMUState, fmi3GetDirectionalDerivative, fmi3GetAdjointDerivative,
+            fmi3EnterEventMode, fmi3UpdateDiscreteStates, fmi3EnterContinuousTimeMode, fmi3CompletedIntegratorStep,
+            fmi3SetTime, fmi3SetContinuousStates, fmi3GetContinuousStateDerivatives, fmi3GetContinuousStates,
+            fmi3GetNumberOfContinuousStates,
+        );
+        let f: &'static Fmu3 =
+            Box::leak(Box::new(Fmu3 { name: name.into(), token: CString::new(token).unwrap(), model_description: md, api, _extracted: ex, _lib: lib }));
+        m.insert(name.to_string(), f);
+        f
+    }
+
+    /// The `fmi3LogMessageCallback` of every instance: the environment is the instance's
+    /// name (a NUL-terminated string owned by [`Inst3`]).
+    unsafe extern "C" fn log_message(env: *mut c_void, status: Status, _category: *const c_char, message: *const c_char) {
+        // SAFETY: `env` is the CString of the instance name, `message` a C string (FMI contract).
+        let target = unsafe { CStr::from_ptr(env as *const c_char) }.to_string_lossy().to_string();
+        let msg = unsafe { CStr::from_ptr(message) }.to_string_lossy().to_string();
+        let level = match status {
+            0 => log::Level::Info,
+            1 | 2 => log::Level::Warn,
+            _ => log::Level::Error,
+        };
+        log::log!(target: &target, level, "{msg}");
+    }
+
+    /// One FMI 3.0 instance (NULL when instantiation failed). Freed on drop.
+    pub struct Inst3 {
+        pub fmu: &'static Fmu3,
+        pub c: Instance,
+        pub log: LogView,
+        _name: Box<CString>,
+    }
+
+    impl Inst3 {
+        /// `fmi3InstantiateCoSimulation` (`me = false`) or `fmi3InstantiateModelExchange`.
+        pub fn new(fmu: &'static Fmu3, label: &str, me: bool) -> Inst3 {
+            let name = Box::new(CString::new(crate::unique_name(label)).unwrap());
+            let env = name.as_ptr() as *mut c_void;
+            // SAFETY: valid strings; the name (the environment) outlives the instance.
+            let c = unsafe {
+                if me {
+                    (fmu.api.fmi3InstantiateModelExchange)(name.as_ptr(), fmu.token.as_ptr(), c"".as_ptr(), 0, 0, env, Some(log_message))
+                } else {
+                    (fmu.api.fmi3InstantiateCoSimulation)(
+                        name.as_ptr(),
+                        fmu.token.as_ptr(),
+                        c"".as_ptr(),
+                        0,
+                        0,
+                        0,
+                        0,
+                        std::ptr::null(),
+                        0,
+                        env,
+                        Some(log_message),
+                        std::ptr::null(),
+                    )
+                }
+            };
+            let log = LogView::new(&name.to_string_lossy());
+            Inst3 { fmu, c, log, _name: name }
+        }
+        pub fn api(&self) -> &'static Api3 {
+            &self.fmu.api
+        }
+        pub fn get_f64(&self, vr: &[u32]) -> (Status, Vec<f64>) {
+            let mut v = vec![0.0; vr.len()];
+            let s = unsafe { (self.api().fmi3GetFloat64)(self.c, vr.as_ptr(), vr.len(), v.as_mut_ptr(), v.len()) };
+            (s, v)
+        }
+        pub fn set_f64(&self, vr: &[u32], v: &[f64]) -> Status {
+            unsafe { (self.api().fmi3SetFloat64)(self.c, vr.as_ptr(), vr.len(), v.as_ptr(), v.len()) }
+        }
+        pub fn set_i32(&self, vr: &[u32], v: &[i32]) -> Status {
+            unsafe { (self.api().fmi3SetInt32)(self.c, vr.as_ptr(), vr.len(), v.as_ptr(), v.len()) }
+        }
+        pub fn enter_init(&self, start: f64) -> Status {
+            unsafe { (self.api().fmi3EnterInitializationMode)(self.c, 0, 0.0, start, 0, 0.0) }
+        }
+        /// `fmi3DoStep`; the out-parameters (`eventHandlingNeeded`, `terminateSimulation`,
+        /// `earlyReturn`, `lastSuccessfulTime`).
+        pub fn do_step(&self, t: f64, h: f64) -> (Status, [u8; 3], f64) {
+            let (mut e, mut term, mut early, mut last) = (9u8, 9u8, 9u8, f64::NAN);
+            let s = unsafe { (self.api().fmi3DoStep)(self.c, t, h, 0, &mut e, &mut term, &mut early, &mut last) };
+            (s, [e, term, early], last)
+        }
+        pub fn directional(&self, adjoint: bool, u: &[u32], k: &[u32], seed: &[f64], n_out: usize) -> (Status, Vec<f64>) {
+            let mut out = vec![0.0; n_out];
+            let f = if adjoint { self.api().fmi3GetAdjointDerivative } else { self.api().fmi3GetDirectionalDerivative };
+            let s = unsafe { f(self.c, u.as_ptr(), u.len(), k.as_ptr(), k.len(), seed.as_ptr(), seed.len(), out.as_mut_ptr(), out.len()) };
+            (s, out)
+        }
+        /// `fmi3UpdateDiscreteStates`: status, the five flags, `nextEventTime`.
+        pub fn update_discrete_states(&self) -> (Status, [u8; 5], f64) {
+            let mut f = [9u8; 5];
+            let mut next = f64::NAN;
+            let [a, b, c, d, e] = &mut f;
+            let s = unsafe { (self.api().fmi3UpdateDiscreteStates)(self.c, a, b, c, d, e, &mut next) };
+            (s, f, next)
+        }
+    }
+
+    impl Drop for Inst3 {
+        fn drop(&mut self) {
+            if !self.c.is_null() {
+                // SAFETY: a live instance of this library, freed once.
+                unsafe { (self.fmu.api.fmi3FreeInstance)(self.c) };
+            }
+        }
+    }
+}
