@@ -212,6 +212,7 @@ fn package_cli_with_extra_files_and_one_platform() {
         library: Some(lib.clone()),
         extra: vec![("model.png".to_string(), icon.clone())],
         binaries: Vec::new(),
+        edition: model_description::package::Edition::Fmi2,
         help: false,
     };
     let builtin = vec![("documentation/notes.md".to_string(), b"# notes".to_vec())];

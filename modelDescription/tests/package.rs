@@ -200,6 +200,7 @@ fn command_line_parsing() {
             library: None,
             extra: Vec::new(),
             binaries: Vec::new(),
+            edition: model_description::package::Edition::Fmi2,
             help: false
         }
     );

@@ -392,6 +392,8 @@ mod fmi3_mirror {
         s3: *mut std::os::raw::c_void,
         t: f64,
         t_state: f64,
+        /// (accepted, rejected) calls, and accepted steps or time advances
+        counts: [usize; 3],
     }
 
     fn status_of(s: u32) -> &'static str {
@@ -415,7 +417,7 @@ mod fmi3_mirror {
             let settable = vars.iter().filter(|v| v.base_type == "Real" && matches!(v.causality.as_str(), "input" | "parameter")).map(|v| v.value_reference).collect();
             let integers = vars.iter().filter(|v| v.base_type == "Integer").map(|v| v.value_reference).collect();
             let nx = fmu3.model_description.matches("<ContinuousStateDerivative ").count();
-            Pair { f2, f3, reals, settable, integers, nx, s2: std::ptr::null_mut(), s3: std::ptr::null_mut(), t: 0.0, t_state: 0.0 }
+            Pair { f2, f3, reals, settable, integers, nx, s2: std::ptr::null_mut(), s3: std::ptr::null_mut(), t: 0.0, t_state: 0.0, counts: [0; 3] }
         }
 
         /// Apply `op` to both; `Err` on a broken invariant.
@@ -552,6 +554,10 @@ mod fmi3_mirror {
             if status_of(s2) != status_of(s3) {
                 return Err(format!("{op:?}: FMI 2.0 status {s2}, FMI 3.0 status {s3}"));
             }
+            self.counts[if s3 == 0 { 0 } else { 1 }] += 1;
+            if s3 == 0 && matches!(op, Op::Step(_) | Op::SetTime(_)) {
+                self.counts[2] += 1;
+            }
             let (g2, v2) = self.f2.get_real(&self.reals);
             let (g3, v3) = self.f3.get_f64(&self.reals);
             if g2 != g3 || (g2 == 0 && v2.iter().zip(&v3).any(|(a, b)| a.to_bits() != b.to_bits())) {
@@ -581,17 +587,36 @@ mod fmi3_mirror {
             for me in [false, true] {
                 let config = Config { cases, failure_persistence: None, ..Config::default() };
                 let mut runner = TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &[13; 32]));
-                let result = runner.run(&proptest::collection::vec(op(), 1..40), |ops| {
+                let total = RefCell::new([0usize; 3]);
+                let strategy = (proptest::bool::weighted(0.8), proptest::collection::vec(op(), 1..40));
+                let result = runner.run(&strategy, |(init, ops)| {
                     let mut p = Pair::new(name, me);
-                    for (i, o) in ops.iter().enumerate() {
+                    // most sequences start initialized (Step Mode / Continuous-Time Mode), so
+                    // they exercise the simulation and not only the refusals in Instantiated
+                    let prefix: &[Op] = match (init, me) {
+                        (false, _) => &[],
+                        (true, false) => &[Op::EnterInit, Op::ExitInit],
+                        (true, true) => &[Op::EnterInit, Op::ExitInit, Op::Update, Op::ContinuousTime],
+                    };
+                    for (i, o) in prefix.iter().chain(ops.iter()).enumerate() {
                         p.apply(o).map_err(|e| TestCaseError::fail(format!("{name} ({}) op {i}: {e}", if me { "ME" } else { "CS" })))?;
+                    }
+                    let mut t = total.borrow_mut();
+                    for k in 0..3 {
+                        t[k] += p.counts[k];
                     }
                     Ok(())
                 });
                 if let Err(e) = result {
                     panic!("{e}");
                 }
-                println!("{name} {}: {cases} FMI 3.0 sequences mirror FMI 2.0", if me { "ME" } else { "CS" });
+                let [ok, rejected, advanced] = *total.borrow();
+                println!(
+                    "{name} {}: {cases} FMI 3.0 sequences mirror FMI 2.0 ({ok} calls accepted, {rejected} rejected, {advanced} steps/time advances)",
+                    if me { "ME" } else { "CS" }
+                );
+                // the sequences must reach the simulation, not only be refused in Instantiated
+                assert!(ok > rejected / 4 && advanced > cases as usize / 4, "{name}: too few accepted calls ({ok} accepted, {rejected} rejected, {advanced} advances)");
             }
         }
     }
