@@ -76,6 +76,9 @@ EXPECTED_CHECKS = (
     # the win64 DLLs under Wine: every FMU of fmus.txt alone (fmpy remoting), the coupled .ssp
     *(("win64 (Wine)", f"single {model}") for model in MODELS),
     ("win64 (Wine)", "coupled .ssp zoh"), ("win64 (Wine)", "coupled .ssp ramp"),
+    # the FMI 3.0 editions dist/fmi3/ (tests/python/importers/test_importer_fmi3.py)
+    *(("fmpy", f"FMI 3.0 {model}") for model in MODELS),
+    *(("fmi-sim", f"FMI 3.0 {model}") for model in MODELS),
 )
 
 #: importers of the matrix that do not run our FMUs as Model Exchange: (cell, why, with the
@@ -149,7 +152,7 @@ def _dev(x) -> str:
 
 def _cell(r: dict, short: bool = True) -> str:
     label = r["check"]
-    for prefix in ("single ", "coupled ", "ME "):
+    for prefix in ("single ", "coupled ", "ME ", "FMI 3.0 "):
         if label.startswith(prefix):
             label = label[len(prefix):]
     s = f"{label} {SYMBOL.get(r['status'], r['status'])}"
@@ -179,27 +182,38 @@ def _me_cell(tool: str, rs: list[dict]) -> str:
     return f"{cell}; {_worst(rs)}"
 
 
+def _fmi3_cell(rs: list[dict]) -> str:
+    """The FMI 3.0 column: each FMU's result, the common note, the worst deviation."""
+    if not rs:
+        return "–"
+    shorts = sorted({r["short"] for r in rs if r.get("short")})
+    cell = ", ".join(_cell(r, short=False) for r in rs)
+    if shorts:
+        cell += f" ({', '.join(shorts)})"
+    return f"{cell}; {_worst(rs)}"
+
+
 def summary_table(rows: list[dict]) -> str:
     by_tool: dict[str, list[dict]] = {}
     for r in sorted(rows, key=_order):
         by_tool.setdefault(r["tool"], []).append(r)
     lines = ["| tool | version | checker | single FMU (CS) | coupled (CS) | "
              "CS max deviation (tolerance) | Model Exchange, single FMU: max deviation "
-             "(tolerance) |",
-             "|---|---|---|---|---|---|---|"]
+             "(tolerance) | FMI 3.0 edition (`dist/fmi3/`) |",
+             "|---|---|---|---|---|---|---|---|"]
     for tool in TOOL_ORDER + sorted(set(by_tool) - set(TOOL_ORDER)):
         rs = by_tool.get(tool)
         if not rs:
             continue
         version = next((r["version"] for r in rs if r.get("version")), "")
-        cols = {"check": [], "single": [], "coupled": [], "me": []}
+        cols = {"check": [], "single": [], "coupled": [], "me": [], "fmi3": []}
         for r in rs:
             cols.setdefault(r["kind"], []).append(r)
         cell = {k: ", ".join(_cell(r) for r in v) or "–" for k, v in cols.items()}
-        cs = [r for r in rs if r["kind"] != "me"]
+        cs = [r for r in rs if r["kind"] not in ("me", "fmi3")]
         lines.append(f"| {TOOL_NAMES.get(tool, tool)} | {version} | {cell['check']} | "
                      f"{cell['single']} | {cell['coupled']} | {_worst(cs)} | "
-                     f"{_me_cell(tool, cols['me'])} |")
+                     f"{_me_cell(tool, cols['me'])} | {_fmi3_cell(cols['fmi3'])} |")
     return "\n".join(lines)
 
 
