@@ -318,3 +318,19 @@ def test_fuzz_corpus_under_wine_reaches_the_linux_outcomes(wine_ready, report):
                             f"linux64: {sorted(l_out - w_out)[:5]}")
     assert w_sum == l_sum, f"{w_sum} / {l_sum}"
     report(f"win64 fuzz corpus under Wine: {len(w_out)} outcomes, the same as linux64; {w_sum[0] if w_sum else ''}")
+
+
+def test_fmi3_mirror_under_wine(wine_ready, report):
+    """The FMI 3.0 editions' DLLs (binaries/x86_64-windows of dist/fmi3/) under Wine: the
+    FMI 3.0 call-sequence fuzzer of reliability_fuzz.rs (every operation mirrored on the FMI 2.0
+    edition's DLL, statuses and values compared bitwise), built for Windows; its summary lines
+    must equal the Linux run's (the same sequences, the same accepted/rejected counts)."""
+    env = {"FUZZ3_CASES": "40"}
+    r = run_windows_test("reliability_fuzz", "fmi3_call_sequences_mirror_fmi2", extra_env=env)
+    assert r.returncode == 0 and "test result: ok. 1 passed" in r.stdout, \
+        f"reliability_fuzz.exe failed ({r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    lin = linux_test("reliability_fuzz", "fmi3_call_sequences_mirror_fmi2", extra_env=env)
+    summary = lambda text: sorted(l for l in text.splitlines() if "sequences mirror FMI 2.0" in l)
+    w, l = summary(r.stdout + r.stderr), summary(lin.stdout + lin.stderr)
+    assert len(w) == 2 * len(cosim.FMUS) and w == l, f"win64 {w} / linux64 {l}"
+    report(f"win64 FMI 3.0 mirror fuzz under Wine: {len(w)} FMU x interface runs, the same as linux64")

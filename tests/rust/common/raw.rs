@@ -663,7 +663,9 @@ pub mod fmi3 {
         let ex = crate::extract(&path);
         let md = ex.model_description.clone();
         let token = crate::xml_attr(&md, "fmiModelDescription", "instantiationToken").unwrap_or_else(|| panic!("{name}: no instantiationToken"));
-        let so = ex.dir.path().join("binaries").join("x86_64-linux").join(format!("{name}.so"));
+        // the Windows build of the tests (under Wine, tests/python/test_win64.py) loads the DLL
+        let (platform, ext) = if cfg!(windows) { ("x86_64-windows", "dll") } else { ("x86_64-linux", "so") };
+        let so = ex.dir.path().join("binaries").join(platform).join(format!("{name}.{ext}"));
         // SAFETY: loading the FMU's shared library runs no user code besides its initializers.
         let lib = unsafe { libloading::Library::new(&so) }.unwrap_or_else(|e| panic!("cannot load {}: {e}", so.display()));
         let api = load3!(lib;
