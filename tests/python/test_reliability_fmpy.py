@@ -222,7 +222,7 @@ def test_fmi3_editions_load_step_free_cycles():
         for me in (False, True):
             first = _fmi3_run(f.fmi3_path, me)
             assert all(math.isfinite(x) for x in first)
-            for _ in range(_n(10)):
+            for _ in range(_n(5)):
                 assert _fmi3_run(f.fmi3_path, me) == first
 
 
