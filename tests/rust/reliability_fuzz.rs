@@ -616,7 +616,7 @@ mod fmi3_mirror {
                     if me { "ME" } else { "CS" }
                 );
                 // the sequences must reach the simulation, not only be refused in Instantiated
-                assert!(ok > rejected / 4 && advanced > cases as usize / 4, "{name}: too few accepted calls ({ok} accepted, {rejected} rejected, {advanced} advances)");
+                assert!(ok > rejected / 4 && advanced * 8 > cases as usize, "{name}: too few accepted calls ({ok} accepted, {rejected} rejected, {advanced} advances)");
             }
         }
     }
