@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, System, ZipWriter};
 
-use crate::docs::{DocContent, INDEX_ENTRY, documentation_page};
+use crate::docs::{DocContent, INDEX_ENTRY};
 use crate::error::DescriptionError;
 use crate::guid::guid;
 use crate::variables::{ModelInfo, Variable};
@@ -223,7 +223,11 @@ pub fn fmu_entries_edition<M>(
         .map(String::as_str)
         .filter(|p| *p != INDEX_ENTRY)
         .collect();
-    let html = documentation_page(info, vars, &guid, doc, &others)?;
+    let page = match edition {
+        Edition::Fmi2 => &crate::docs::FMI2_PAGE,
+        Edition::Fmi3 => &crate::docs::FMI3_PAGE,
+    };
+    let html = crate::docs::documentation_page_for(info, vars, &guid, doc, &others, page)?;
     entries.insert(INDEX_ENTRY.to_string(), html.into_bytes());
     Ok(entries.into_iter().collect())
 }

@@ -128,6 +128,9 @@ def test_archive_holds_the_fmi2_libraries_terminals_and_icon(model):
         assert "model.png" not in n3
         assert not any(n.startswith(("binaries/linux64", "binaries/win64")) for n in n3)
         root = ET.fromstring(z3.read("terminalsAndIcons/terminalsAndIcons.xml"))
+        page = z3.read("documentation/index.html").decode()
+    token = read_model_description(str(fmi3_path(model))).guid
+    assert "FMI 3.0" in page and token in page and "instantiationToken" in page, "documentation/index.html of the FMI 3.0 edition"
     assert root.tag == "fmiTerminalsAndIcons" and root.get("fmiVersion") == "3.0"
     names = {v.name: v for v in read_model_description(str(fmi3_path(model))).modelVariables}
     terminals = {t.get("name"): {m.get("memberName"): m.get("variableName") for m in t.iter("TerminalMemberVariable")}
