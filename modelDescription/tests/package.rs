@@ -261,3 +261,36 @@ fn package_cli_reports_a_missing_library_clearly() {
         "{message}"
     );
 }
+
+/// A 20-byte ELF header: 64-bit little-endian shared object for `machine`.
+fn elf_header(machine: u16) -> Vec<u8> {
+    let mut b = vec![0u8; 64];
+    b[..4].copy_from_slice(b"\x7fELF");
+    b[4] = 2;
+    b[5] = 1;
+    b[16..18].copy_from_slice(&3u16.to_le_bytes());
+    b[18..20].copy_from_slice(&machine.to_le_bytes());
+    b
+}
+
+#[test]
+fn fmi3_edition_accepts_the_fmi3_platform_tuples_and_aarch64() {
+    use model_description::package::{Edition, check_library};
+    let a = parse_args(["--fmi3", "--binary", "aarch64-linux=a.so", "--binary=x86_64-windows=w.dll"].map(String::from)).unwrap();
+    assert_eq!(a.edition, Edition::Fmi3);
+    assert_eq!(a.binaries, vec![("aarch64-linux".to_string(), PathBuf::from("a.so")), ("x86_64-windows".to_string(), PathBuf::from("w.dll"))]);
+    // --fmi3 may come after --binary; FMI 2.0 folder names are refused in the FMI 3.0 edition and vice versa
+    assert_eq!(parse_args(["--binary", "aarch64-linux=a.so", "--fmi3"].map(String::from)).unwrap().edition, Edition::Fmi3);
+    let e = parse_args(["--fmi3", "--binary", "win64=w.dll"].map(String::from)).unwrap_err().to_string();
+    assert!(e.contains("FMI 3.0 platform tuple") && e.contains("win64"), "{e}");
+    let e = parse_args(["--binary", "aarch64-linux=a.so"].map(String::from)).unwrap_err().to_string();
+    assert!(e.contains("FMI 2.0 platform folder"), "{e}");
+    // the native platform twice
+    let e = parse_args(["--fmi3", "--binary", "x86_64-linux=x.so"].map(String::from)).unwrap_err().to_string();
+    assert!(e.contains("given twice"), "{e}");
+    assert!(check_library(&elf_header(183), "aarch64-linux").is_ok());
+    let e = check_library(&elf_header(62), "aarch64-linux").unwrap_err().to_string();
+    assert!(e.contains("AArch64") && e.contains("62"), "{e}");
+    assert!(check_library(&elf_header(62), "x86_64-linux").is_ok());
+    assert!(check_library(&elf_header(183), "x86_64-linux").is_err());
+}
