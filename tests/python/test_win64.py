@@ -12,8 +12,8 @@ Static (no Wine):
 * it imports no inexact math function from ``msvcrt.dll`` (whose ``exp``/``sin``/``cos``
   differ between Windows versions and Wine): the physics uses the pure-Rust ``libm`` crate
   (``MSVCRT_MATH_ALLOWED`` are operations with exact results where they are used);
-* its export table has every function of ``tests/fmi2-functions.txt`` (the list the linux64
-  symbol test reads) and no other ``fmi2*`` name.
+* its export table has every function of ``tests/fmi-functions.txt`` (the list the linux64
+  symbol test reads: FMI 2.0 and FMI 3.0) and no other ``fmi2*``/``fmi3*`` name.
 
 Under Wine (tolerance: none, every comparison is bit for bit or text for text):
 
@@ -51,7 +51,7 @@ from conftest import ROOT
 
 #: every shipped FMU (fmus.txt, the one list): model -> dist/<model>.fmu
 FMUS = {f.model: f.path for f in cosim.FMUS}
-FUNCTIONS_FILE = ROOT / "tests" / "fmi2-functions.txt"
+FUNCTIONS_FILE = ROOT / "tests" / "fmi-functions.txt"
 #: DLLs a win64 FMU may import: Windows 10+ system DLLs only (lower case)
 ALLOWED_IMPORTS = {"kernel32.dll", "ntdll.dll", "msvcrt.dll", "advapi32.dll", "userenv.dll",
                    "ws2_32.dll", "bcryptprimitives.dll", "api-ms-win-core-synch-l1-2-0.dll"}
@@ -85,7 +85,7 @@ def listed_functions() -> set[str]:
         if line and not line.startswith("#"):
             group, name = line.split()
             names.add(name)
-    assert len(names) >= 34, f"{FUNCTIONS_FILE}: only {len(names)} functions"
+    assert len(names) >= 34 + 75, f"{FUNCTIONS_FILE}: only {len(names)} functions"
     return names
 
 
@@ -214,10 +214,10 @@ def test_msvcrt_pow_only_computes_powers_of_two(dll, tmp_path):
             f"{name}: pow called with an unproven base or exponent:\n" + "\n".join(asm[i - 6:i + 1])
 
 
-def test_dll_exports_exactly_the_listed_fmi2_functions(dll):
+def test_dll_exports_exactly_the_listed_fmi2_and_fmi3_functions(dll):
     name, _, path = dll
     exported = exports(objdump_p(path))
-    fmi2 = [e for e in exported if e.startswith("fmi2")]
+    fmi2 = [e for e in exported if e.startswith(("fmi2", "fmi3"))]
     listed = listed_functions()
     assert len(fmi2) == len(set(fmi2)), f"{name}: duplicate exports"
     assert not listed - set(fmi2), f"{name}: does not export {sorted(listed - set(fmi2))}"
@@ -318,3 +318,19 @@ def test_fuzz_corpus_under_wine_reaches_the_linux_outcomes(wine_ready, report):
                             f"linux64: {sorted(l_out - w_out)[:5]}")
     assert w_sum == l_sum, f"{w_sum} / {l_sum}"
     report(f"win64 fuzz corpus under Wine: {len(w_out)} outcomes, the same as linux64; {w_sum[0] if w_sum else ''}")
+
+
+def test_fmi3_mirror_under_wine(wine_ready, report):
+    """The FMI 3.0 editions' DLLs (binaries/x86_64-windows of dist/fmi3/) under Wine: the
+    FMI 3.0 call-sequence fuzzer of reliability_fuzz.rs (every operation mirrored on the FMI 2.0
+    edition's DLL, statuses and values compared bitwise), built for Windows; its summary lines
+    must equal the Linux run's (the same sequences, the same accepted/rejected counts)."""
+    env = {"FUZZ3_CASES": "40"}
+    r = run_windows_test("reliability_fuzz", "fmi3_call_sequences_mirror_fmi2", extra_env=env)
+    assert r.returncode == 0 and "test result: ok. 1 passed" in r.stdout, \
+        f"reliability_fuzz.exe failed ({r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    lin = linux_test("reliability_fuzz", "fmi3_call_sequences_mirror_fmi2", extra_env=env)
+    summary = lambda text: sorted(l for l in text.splitlines() if "sequences mirror FMI 2.0" in l)
+    w, l = summary(r.stdout + r.stderr), summary(lin.stdout + lin.stderr)
+    assert len(w) == 2 * len(cosim.FMUS) and w == l, f"win64 {w} / linux64 {l}"
+    report(f"win64 FMI 3.0 mirror fuzz under Wine: {len(w)} FMU x interface runs, the same as linux64")
