@@ -1,0 +1,78 @@
+# Linux AArch64 (FMI 3.0 platform tuple aarch64-linux) helpers for scripts/build and
+# tests/python/test_aarch64.py. Source it after scripts/lib.sh and scripts/win64.sh (its
+# win64_tool finds Debian's cargo and rustc); do not execute it.
+# docs/platforms.md explains the choices.
+#
+#   aarch64_cargo ARGS...  cargo-zigbuild (.venv) driving Debian's cargo and rustc (packages
+#                          cargo-web, rustc-web: Rust 1.96) with the standard library's source
+#                          (rust-web-src): rustup cannot download an AArch64 std here, so std is
+#                          built from source (-Zbuild-std), like the Windows one, and zig links
+#                          against its glibc 2.17 stubs (target suffix .2.17), like linux64.
+#                          Target dir: $TARGET/aarch64, so this compiler never touches the rustup
+#                          toolchain's artifacts or the Windows ones.
+#   aarch64_build          the .so of every FMU of fmus.txt and fmu-master for AArch64 in ONE
+#                          cargo invocation (std is built once); prints the output directory.
+#   aarch64_versions       compiler and linker versions (for the build notes).
+# The binaries run here under Debian's qemu-aarch64 (package qemu-user) with Debian's AArch64
+# glibc (package libc6-arm64-cross, sysroot AARCH64_SYSROOT); tests/python/test_aarch64.py.
+# shellcheck shell=bash
+
+AARCH64_TRIPLE="aarch64-unknown-linux-gnu"
+AARCH64_GLIBC_FLOOR="2.17"
+AARCH64_ZIG_TARGET="$AARCH64_TRIPLE.$AARCH64_GLIBC_FLOOR"
+# the FMI 3.0 platform tuple of these binaries (binaries/aarch64-linux/<id>.so)
+AARCH64_PLATFORM="aarch64-linux"
+# loader and glibc of libc6-arm64-cross, for qemu-aarch64 -L
+AARCH64_SYSROOT="/usr/aarch64-linux-gnu"
+
+aarch64_target_dir() { printf '%s/aarch64\n' "$(target_dir)"; }
+
+# cargo-zigbuild runs `cargo` from PATH: a private bin directory puts Debian's cargo and rustc
+# first (rustup's proxies in ~/.cargo/bin would otherwise win).
+aarch64_bin_dir() {
+    local dir cargo rustc
+    dir="$(aarch64_target_dir)/bin"
+    cargo="$(win64_tool cargo-web cargo)" || die "Debian's cargo (package cargo-web) not found: run ./scripts/setup"
+    rustc="$(win64_tool rustc-web rustc)" || die "Debian's rustc (package rustc-web) not found: run ./scripts/setup"
+    mkdir -p "$dir"
+    ln -sfn "$cargo" "$dir/cargo"
+    ln -sfn "$rustc" "$dir/rustc"
+    ln -sfn "${rustc%rustc}rustdoc" "$dir/rustdoc"
+    printf '%s\n' "$dir"
+}
+
+aarch64_cargo() {
+    local bin zigbuild
+    zigbuild="$VENV_DIR/bin/cargo-zigbuild"
+    [ -x "$zigbuild" ] || die "cargo-zigbuild not found at $zigbuild: run ./scripts/setup"
+    bin="$(aarch64_bin_dir)" || exit 1
+    # RUSTUP_TOOLCHAIN etc. would make a rustup proxy pick its own toolchain: not wanted here.
+    env -u RUSTUP_TOOLCHAIN -u RUSTUP_HOME_OVERRIDE \
+        PATH="$bin:$PATH" CARGO="$bin/cargo" \
+        RUSTC="$bin/rustc" RUSTDOC="$bin/rustdoc" RUSTC_BOOTSTRAP=1 \
+        CARGO_TARGET_DIR="$(aarch64_target_dir)" \
+        CARGO_ZIGBUILD_PYTHON_PATH="$VENV_PY" \
+        "$zigbuild" "$@"
+}
+
+aarch64_versions() {
+    local rustc
+    rustc="$(win64_tool rustc-web rustc)" && "$rustc" --version
+    printf 'zig %s\n' "$("$VENV_PY" -m ziglang version)"
+}
+
+aarch64_build() {
+    local t
+    t="$(now)"
+    local crates=() model crate
+    while read -r model crate; do
+        crates+=(-p "$crate")
+    done < <(fmu_rows)
+    log "aarch64: cargo zigbuild (Debian cargo) --release -Zbuild-std=std,panic_unwind" \
+        "--target $AARCH64_ZIG_TARGET (the .so of every FMU of fmus.txt, fmu-master)" >&2
+    aarch64_cargo zigbuild --release -Zbuild-std=std,panic_unwind --target "$AARCH64_ZIG_TARGET" \
+        "${crates[@]}" --lib -p fmu-master --bin fmu-master "$@" >&2 \
+        || die "AArch64 cargo build failed (see the compiler output above)"
+    log "aarch64: cargo build took $(elapsed "$t") s" >&2
+    printf '%s/%s/release\n' "$(aarch64_target_dir)" "$AARCH64_TRIPLE"
+}

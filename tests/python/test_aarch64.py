@@ -1,0 +1,283 @@
+"""The Linux AArch64 binaries (FMI 3.0 platform tuple ``aarch64-linux``), built by
+``scripts/build`` (``scripts/aarch64.sh``: Debian's Rust with ``-Zbuild-std``, linked by zig for
+``aarch64-unknown-linux-gnu.2.17``) into ``$TARGET/fmu-build/aarch64-linux/<id>.so``, with the
+project's master ``fmu-master`` built for the same target. Not packaged into the FMI 2.0 FMUs
+(FMI 2.0 has no AArch64 folder, docs/platforms.md); the FMI 3.0 packager takes these files.
+
+Static, for every FMU of fmus.txt (tolerance: none):
+
+* a 64-bit little-endian ELF shared object for AArch64 (``e_machine`` 183), stripped (no
+  ``.symtab``);
+* it defines exactly the functions of ``tests/fmi2-functions.txt`` (the list the linux64 and
+  win64 symbol tests read) as text symbols, and the same defined dynamic symbols as the
+  shipped linux64 ``.so``;
+* ``DT_NEEDED`` only the C runtime (``ALLOWED_NEEDED``), no RPATH/RUNPATH; no ``GLIBC_`` symbol
+  version above 2.17 (the glibc floor, as linux64); versioned undefined symbols only from
+  glibc/libgcc and unversioned ones weak (``test_binaries.dynamic_symbols``);
+* ``fmu-master`` for AArch64: an AArch64 ELF executable with the same floor.
+
+Run under Debian's ``qemu-aarch64`` (user mode, Debian's AArch64 glibc 2.36 from
+``libc6-arm64-cross`` as ``-L`` sysroot; tolerance: none, bit for bit):
+
+* every SSP of ``dist/`` (every plant x damper of fmus.txt, so every FMU) at full length,
+  ``--interpolation zoh`` and ``ramp``: ``fmu-master`` (AArch64) with an SSP copy whose FMUs
+  hold the AArch64 ``.so`` in ``binaries/linux64`` (the folder an FMI 2.0 importer on AArch64
+  Linux loads: fmpy's ``platform`` is ``linux64`` there, and so is ``fmu-master``'s
+  ``BINARY_DIR``) prints the same CSV, byte for byte, as the linux64 ``fmu-master`` on the
+  shipped SSP. The physics uses the pure-Rust ``libm`` crate and Rust does not contract
+  ``a*b+c`` into FMA, so identical bits are expected.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cosim
+import make_ssp
+import test_binaries
+from conftest import ROOT
+from test_master import master  # noqa: F401  (fixture: the linux64 fmu-master, built by cargo)
+from wine import target_dir
+
+FUNCTIONS_FILE = ROOT / "tests" / "fmi2-functions.txt"
+PLATFORM = "aarch64-linux"
+TRIPLE = "aarch64-unknown-linux-gnu"
+#: scripts/build copies the .so here (the files the FMI 3.0 packager ships)
+BUILD = target_dir() / "fmu-build" / PLATFORM
+#: scripts/aarch64.sh's cargo output (fmu-master)
+MASTER = target_dir() / "aarch64" / TRIPLE / "release" / "fmu-master"
+#: Debian's AArch64 glibc (libc6-arm64-cross): the dynamic loader and libc for qemu
+SYSROOT = Path("/usr/aarch64-linux-gnu")
+EM_AARCH64 = 183
+ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-aarch64.so.1",
+                  "libpthread.so.0", "libdl.so.2"}
+#: every shipped FMU (fmus.txt, the one list)
+FMUS = {f.model: f.path for f in cosim.FMUS}
+QEMU_TIMEOUT = 300
+
+
+def _need(path: Path) -> Path:
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run ./scripts/build (scripts/aarch64.sh)", pytrace=False)
+    return path
+
+
+def qemu() -> str:
+    exe = shutil.which("qemu-aarch64")
+    if exe is None:
+        pytest.fail("qemu-aarch64 not found: install qemu-user (./scripts/setup)", pytrace=False)
+    if not (SYSROOT / "lib" / "ld-linux-aarch64.so.1").is_file():
+        pytest.fail(f"{SYSROOT}/lib/ld-linux-aarch64.so.1 missing: install libc6-arm64-cross "
+                    f"(./scripts/setup)", pytrace=False)
+    return exe
+
+
+def listed_functions() -> set[str]:
+    names = set()
+    for line in FUNCTIONS_FILE.read_text().splitlines():
+        line = line.strip()
+        if line and not line.startswith("#"):
+            _group, name = line.split()
+            names.add(name)
+    assert len(names) >= 34, f"{FUNCTIONS_FILE}: only {len(names)} functions"
+    return names
+
+
+def defined_dynamic(path: Path) -> dict[str, str]:
+    """name -> symbol type of every defined dynamic symbol (``nm -D --defined-only``)."""
+    out = {}
+    for line in test_binaries.run(test_binaries.tool("nm"), "-D", "--defined-only",
+                                  str(path)).splitlines():
+        f = line.split()
+        if len(f) >= 2:
+            out[f[-1]] = f[-2]
+    return out
+
+
+def elf_header(path: Path) -> tuple[int, int, int, int]:
+    """(EI_CLASS, EI_DATA, e_type, e_machine)."""
+    b = path.read_bytes()[:20]
+    assert b[:4] == b"\x7fELF", f"{path} is not an ELF file"
+    return b[4], b[5], int.from_bytes(b[16:18], "little"), int.from_bytes(b[18:20], "little")
+
+
+def glibc_versions(path: Path) -> list[tuple[int, ...]]:
+    text = test_binaries.run(test_binaries.tool("objdump"), "-T", str(path))
+    return sorted({test_binaries.version_tuple(v)
+                   for v in re.findall(r"GLIBC_(\d+(?:\.\d+)+)", text)})
+
+
+@pytest.fixture(scope="module", params=sorted(FMUS))
+def so(request):
+    """(model name, the AArch64 .so of scripts/build)."""
+    return request.param, _need(BUILD / f"{request.param}.so")
+
+
+def test_one_aarch64_library_per_fmu():
+    built = sorted(p.stem for p in BUILD.glob("*.so")) if BUILD.is_dir() else []
+    assert built == sorted(FMUS), \
+        f"{BUILD} holds {built}, fmus.txt lists {sorted(FMUS)}: run ./scripts/build"
+
+
+def test_is_a_stripped_aarch64_shared_object(so, report):
+    name, path = so
+    ei_class, ei_data, e_type, e_machine = elf_header(path)
+    assert (ei_class, ei_data) == (2, 1), f"{name}: not a 64-bit little-endian ELF"
+    assert e_type == 3, f"{name}: e_type {e_type}, expected ET_DYN (3)"
+    assert e_machine == EM_AARCH64, f"{name}: e_machine {e_machine}, expected AArch64 (183)"
+    sections = test_binaries.run(test_binaries.tool("readelf"), "-S", "-W", str(path))
+    assert " .dynsym " in sections, f"{name}: no .dynsym"
+    assert " .symtab " not in sections, f"{name}: not stripped (.symtab present)"
+    assert " .debug_" not in sections, f"{name}: debug sections present"
+    report(f"aarch64-linux {name}.so: {path.stat().st_size} bytes, stripped")
+
+
+def test_exports_exactly_the_listed_functions(so, tmp_path):
+    name, path = so
+    syms = defined_dynamic(path)
+    fmi = {n: t for n, t in syms.items() if n.startswith("fmi")}
+    listed = listed_functions()
+    assert set(fmi) == listed, (f"{name}: missing {sorted(listed - set(fmi))}, not listed "
+                                f"{sorted(set(fmi) - listed)}")
+    assert all(t == "T" for t in fmi.values()), \
+        f"{name}: not text symbols: {sorted((n, t) for n, t in fmi.items() if t != 'T')}"
+    # the same dynamic interface as the shipped linux64 library, symbol for symbol
+    fmu = FMUS[name]
+    if not fmu.is_file():
+        pytest.fail(f"{fmu} is missing: run ./scripts/build", pytrace=False)
+    with zipfile.ZipFile(fmu) as z:
+        linux = tmp_path / f"{name}.so"
+        linux.write_bytes(z.read(f"binaries/linux64/{name}.so"))
+    assert set(syms) == set(defined_dynamic(linux)), \
+        f"{name}: defined dynamic symbols differ from linux64's"
+
+
+def test_needs_only_the_c_runtime(so):
+    name, path = so
+    dynamic = test_binaries.run(test_binaries.tool("readelf"), "-d", "-W", str(path))
+    needed = set(re.findall(r"\(NEEDED\)\s+Shared library: \[([^\]]+)\]", dynamic))
+    assert needed, f"{name}: no NEEDED entries"
+    assert needed <= ALLOWED_NEEDED, f"{name}: needs {sorted(needed - ALLOWED_NEEDED)}"
+    assert "(RPATH)" not in dynamic and "(RUNPATH)" not in dynamic
+    versions = test_binaries.run(test_binaries.tool("readelf"), "-V", "-W", str(path))
+    files = set(re.findall(r"File: (\S+)", versions))
+    assert files <= ALLOWED_NEEDED, f"{name}: symbol versions from {sorted(files - ALLOWED_NEEDED)}"
+
+
+def check_floor(label: str, path: Path, report) -> None:
+    versions = glibc_versions(path)
+    assert versions, f"{label}: no GLIBC_ versions found by objdump -T"
+    above = [v for v in versions if v > test_binaries.GLIBC_FLOOR]
+    assert not above, (f"{label} asks for {['GLIBC_' + '.'.join(map(str, v)) for v in above]}, "
+                       f"above the floor: build it with ./scripts/build (zig, {TRIPLE}.2.17)")
+    bad = []
+    for flags, version, sym in test_binaries.dynamic_symbols(path):
+        if version:
+            if not test_binaries.ALLOWED_VERSION.match(version):
+                bad.append(f"{sym} ({version})")
+        elif "w" not in flags.split():
+            bad.append(f"{sym} (unversioned, not weak)")
+    assert not bad, f"{label}: undefined symbols not from the C runtime: {bad}"
+    report(f"aarch64-linux {label}: glibc symbol versions "
+           + ", ".join("GLIBC_" + ".".join(map(str, v)) for v in versions))
+
+
+def test_glibc_floor(so, report):
+    name, path = so
+    check_floor(f"{name}.so", path, report)
+
+
+def test_master_is_an_aarch64_executable_with_the_same_floor(report):
+    path = _need(MASTER)
+    ei_class, ei_data, e_type, e_machine = elf_header(path)
+    assert (ei_class, ei_data, e_machine) == (2, 1, EM_AARCH64), f"{path}: not AArch64"
+    headers = test_binaries.run(test_binaries.tool("readelf"), "-l", "-W", str(path))
+    assert "[Requesting program interpreter: /lib/ld-linux-aarch64.so.1]" in headers
+    check_floor("fmu-master", path, report)
+
+
+def aarch64_fmu(data: bytes) -> bytes:
+    """The FMU ``data`` with its AArch64 library of scripts/build in ``binaries/linux64`` and
+    no other binary (so nothing but the AArch64 code can be loaded)."""
+    src = zipfile.ZipFile(io.BytesIO(data))
+    out = io.BytesIO()
+    placed = []
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for info in src.infolist():
+            if not info.filename.startswith("binaries/"):
+                dst.writestr(info, src.read(info))
+            elif re.fullmatch(r"binaries/linux64/[^/]+\.so", info.filename):
+                ident = Path(info.filename).stem
+                dst.writestr(info.filename, _need(BUILD / f"{ident}.so").read_bytes())
+                placed.append(ident)
+    assert len(placed) == 1, f"FMU with {placed} linux64 libraries"
+    return out.getvalue()
+
+
+def aarch64_ssp(ssp: Path, out: Path) -> Path:
+    """A copy of ``ssp`` whose FMUs (``resources/*.fmu``) hold the AArch64 libraries."""
+    n = 0
+    with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename.endswith(".fmu"):
+                data, n = aarch64_fmu(data), n + 1
+            dst.writestr(info, data)
+    assert n == 2, f"{ssp}: {n} FMUs"
+    return out
+
+
+def largest_difference(a_csv: Path, b_csv: Path) -> str:
+    names = a_csv.read_text().split("\n", 1)[0].split(",")
+    a = np.loadtxt(a_csv, delimiter=",", skiprows=1, ndmin=2)
+    b = np.loadtxt(b_csv, delimiter=",", skiprows=1, ndmin=2)
+    if a.shape != b.shape:
+        return f"shapes {a.shape} / {b.shape}"
+    peak = np.max(np.abs(a), axis=0)
+    rel = np.max(np.abs(a - b), axis=0) / np.where(peak > 0, peak, 1.0)
+    j = int(np.argmax(rel))
+    return f"largest {rel[j]:.1e} relative to the peak of {names[j]}"
+
+
+SSPS = [ssp for ssp, _, _ in make_ssp.shipped_pairs()]
+
+
+@pytest.mark.parametrize("mode", ["zoh", "ramp"])
+@pytest.mark.parametrize("ssp", SSPS, ids=[s.stem for s in SSPS])
+def test_master_under_qemu_equals_linux64_bit_for_bit(ssp, mode, master, tmp_path,
+                                                       report):
+    _need(ssp)
+    exe = qemu()
+    lin_csv, a64_csv = tmp_path / "linux64.csv", tmp_path / "aarch64.csv"
+    r = subprocess.run([str(master), "simulate", str(ssp), "--interpolation", mode,
+                        "--quiet", "--output", str(lin_csv)],
+                       capture_output=True, text=True, timeout=QEMU_TIMEOUT, check=False)
+    assert r.returncode == 0, f"linux64 fmu-master failed:\n{r.stderr[-3000:]}"
+    copy = aarch64_ssp(ssp, tmp_path / ssp.name)
+    try:
+        r = subprocess.run([exe, "-L", str(SYSROOT), str(_need(MASTER)), "simulate", str(copy),
+                            "--interpolation", mode, "--quiet", "--output", str(a64_csv)],
+                           capture_output=True, text=True, timeout=QEMU_TIMEOUT, check=False)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"fmu-master under qemu-aarch64 did not finish in {QEMU_TIMEOUT} s")
+    assert r.returncode == 0, f"AArch64 fmu-master under qemu failed ({r.returncode}):\n{r.stderr[-3000:]}"
+    lin, a64 = lin_csv.read_text().splitlines(), a64_csv.read_text().splitlines()
+    assert len(lin) > 1000, f"only {len(lin)} CSV lines"
+    assert lin[0] == a64[0], f"columns differ: {lin[0]} / {a64[0]}"
+    different = [i for i, (x, y) in enumerate(zip(lin, a64)) if x != y]
+    if different or len(lin) != len(a64):
+        report(f"aarch64 vs linux64 {ssp.stem} ({mode}): {len(different)} rows differ, "
+               f"{largest_difference(lin_csv, a64_csv)}")
+    assert len(lin) == len(a64) and not different, \
+        (f"{ssp.stem} {mode}: {len(different)} of {len(lin)} CSV rows differ; first: "
+         f"{lin[different[0]] if different else ''} / {a64[different[0]] if different else ''}")
+    report(f"aarch64 fmu-master under qemu vs linux64, {ssp.stem} ({mode}): {len(lin) - 1} rows "
+           f"x {lin[0].count(',') + 1} columns byte-identical")
