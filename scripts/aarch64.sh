@@ -10,8 +10,10 @@
 #                          against its glibc 2.17 stubs (target suffix .2.17), like linux64.
 #                          Target dir: $TARGET/aarch64, so this compiler never touches the rustup
 #                          toolchain's artifacts or the Windows ones.
-#   aarch64_build          the .so of every FMU of fmus.txt and fmu-master for AArch64 in ONE
-#                          cargo invocation (std is built once); prints the output directory.
+#   aarch64_build          the .so of every FMU of fmus.txt, fmu-master and the AArch64 builds of
+#                          the test binaries reliability_fuzz, reliability_bad_inputs and
+#                          reliability_state (for the qemu tests only) in ONE cargo invocation
+#                          (std is built once); prints the output directory.
 #   aarch64_versions       compiler and linker versions (for the build notes).
 # The binaries run here under Debian's qemu-aarch64 (package qemu-user) with Debian's AArch64
 # glibc (package libc6-arm64-cross, sysroot AARCH64_SYSROOT); tests/python/test_aarch64.py.
@@ -69,9 +71,11 @@ aarch64_build() {
         crates+=(-p "$crate")
     done < <(fmu_rows)
     log "aarch64: cargo zigbuild (Debian cargo) --release -Zbuild-std=std,panic_unwind" \
-        "--target $AARCH64_ZIG_TARGET (the .so of every FMU of fmus.txt, fmu-master)" >&2
+        "--target $AARCH64_ZIG_TARGET (the .so of every FMU of fmus.txt, fmu-master, reliability tests)" >&2
     aarch64_cargo zigbuild --release -Zbuild-std=std,panic_unwind --target "$AARCH64_ZIG_TARGET" \
-        "${crates[@]}" --lib -p fmu-master --bin fmu-master "$@" >&2 \
+        "${crates[@]}" --lib -p fmu-master --bin fmu-master \
+        -p integration-tests --test reliability_fuzz --test reliability_bad_inputs \
+        --test reliability_state "$@" >&2 \
         || die "AArch64 cargo build failed (see the compiler output above)"
     log "aarch64: cargo build took $(elapsed "$t") s" >&2
     printf '%s/%s/release\n' "$(aarch64_target_dir)" "$AARCH64_TRIPLE"

@@ -14,23 +14,35 @@ Static, for every FMU of fmus.txt (tolerance: none):
 * ``DT_NEEDED`` only the C runtime (``ALLOWED_NEEDED``), no RPATH/RUNPATH; no ``GLIBC_`` symbol
   version above 2.17 (the glibc floor, as linux64); versioned undefined symbols only from
   glibc/libgcc and unversioned ones weak (``test_binaries.dynamic_symbols``);
+* every ``PT_LOAD`` segment aligned to 64 KiB, so the library also loads on kernels with 16 KiB
+  or 64 KiB pages (RHEL/CentOS and Oracle Linux for AArch64 use 64 KiB); non-executable stack;
 * ``fmu-master`` for AArch64: an AArch64 ELF executable with the same floor.
 
 Run under Debian's ``qemu-aarch64`` (user mode, Debian's AArch64 glibc 2.36 from
 ``libc6-arm64-cross`` as ``-L`` sysroot; tolerance: none, bit for bit):
 
 * every SSP of ``dist/`` (every plant x damper of fmus.txt, so every FMU) at full length,
-  ``--interpolation zoh`` and ``ramp``: ``fmu-master`` (AArch64) with an SSP copy whose FMUs
+  ``--interpolation zoh`` and ``ramp``, on two emulated CPUs (``QEMU_CPUS``: ``max``, every
+  feature qemu has, including the LSE atomics that Rust's outline atomics pick at run time,
+  and ``cortex-a53``, a plain ARMv8.0-A core without them, as in the Raspberry Pi 3):
+  ``fmu-master`` (AArch64) with an SSP copy whose FMUs
   hold the AArch64 ``.so`` in ``binaries/linux64`` (the folder an FMI 2.0 importer on AArch64
   Linux loads: fmpy's ``platform`` is ``linux64`` there, and so is ``fmu-master``'s
   ``BINARY_DIR``) prints the same CSV, byte for byte, as the linux64 ``fmu-master`` on the
   shipped SSP. The physics uses the pure-Rust ``libm`` crate and Rust does not contract
-  ``a*b+c`` into FMA, so identical bits are expected.
+  ``a*b+c`` into FMA, so identical bits are expected;
+* the reliability suites built for AArch64 (``reliability_bad_inputs``, ``reliability_state``,
+  ``reliability_fuzz``'s corpus replay: both interfaces, every FMI function, hostile
+  arguments and FMU-state bytes) on FMU copies holding the AArch64 ``.so``, under
+  ``qemu-aarch64 -cpu max``: they pass their own oracles and give the linux64 answers (the
+  bad-input table equals ``docs/bad-inputs.md``; the same reported figures and fuzz outcomes
+  as the linux64 run of the same test, ``test_win64.linux_test``).
 """
 
 from __future__ import annotations
 
 import io
+import os
 import re
 import shutil
 import subprocess
@@ -44,6 +56,7 @@ import cosim
 import make_ssp
 import test_binaries
 from conftest import ROOT
+from test_win64 import corpus_outcomes, figures, linux_test
 from test_master import master  # noqa: F401  (fixture: the linux64 fmu-master, built by cargo)
 from wine import target_dir
 
@@ -52,8 +65,9 @@ PLATFORM = "aarch64-linux"
 TRIPLE = "aarch64-unknown-linux-gnu"
 #: scripts/build copies the .so here (the files the FMI 3.0 packager ships)
 BUILD = target_dir() / "fmu-build" / PLATFORM
-#: scripts/aarch64.sh's cargo output (fmu-master)
-MASTER = target_dir() / "aarch64" / TRIPLE / "release" / "fmu-master"
+#: scripts/aarch64.sh's cargo output (fmu-master, the reliability test binaries in deps/)
+RELEASE = target_dir() / "aarch64" / TRIPLE / "release"
+MASTER = RELEASE / "fmu-master"
 #: Debian's AArch64 glibc (libc6-arm64-cross): the dynamic loader and libc for qemu
 SYSROOT = Path("/usr/aarch64-linux-gnu")
 EM_AARCH64 = 183
@@ -62,6 +76,10 @@ ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-aarch64.s
 #: every shipped FMU (fmus.txt, the one list)
 FMUS = {f.model: f.path for f in cosim.FMUS}
 QEMU_TIMEOUT = 300
+#: qemu -cpu models the SSPs run on (see the module docstring)
+QEMU_CPUS = ("max", "cortex-a53")
+#: smallest PT_LOAD alignment that loads with 4, 16 and 64 KiB pages
+MIN_LOAD_ALIGN = 0x10000
 
 
 def _need(path: Path) -> Path:
@@ -160,6 +178,20 @@ def test_exports_exactly_the_listed_functions(so, tmp_path):
         f"{name}: defined dynamic symbols differ from linux64's"
 
 
+def test_segments_load_with_64k_pages_and_the_stack_is_not_executable(so):
+    name, path = so
+    headers = test_binaries.run(test_binaries.tool("readelf"), "-l", "-W", str(path))
+    loads = re.findall(r"^\s*LOAD\s.*\s(0x[0-9a-f]+)\s*$", headers, flags=re.M)
+    assert loads, f"{name}: no PT_LOAD segment parsed"
+    small = [a for a in loads if int(a, 16) < MIN_LOAD_ALIGN]
+    assert not small, f"{name}: PT_LOAD alignments {small} below {MIN_LOAD_ALIGN:#x}"
+    # GNU_STACK offset vaddr paddr filesz memsz FLAGS... align
+    stack = [l.split() for l in headers.splitlines() if l.split()[:1] == ["GNU_STACK"]]
+    assert len(stack) == 1, f"{name}: {len(stack)} GNU_STACK headers"
+    flags = "".join(stack[0][6:-1])
+    assert flags == "RW", f"{name}: stack flags {flags!r}, expected RW (not executable)"
+
+
 def test_needs_only_the_c_runtime(so):
     name, path = so
     dynamic = test_binaries.run(test_binaries.tool("readelf"), "-d", "-W", str(path))
@@ -250,20 +282,47 @@ def largest_difference(a_csv: Path, b_csv: Path) -> str:
 SSPS = [ssp for ssp, _, _ in make_ssp.shipped_pairs()]
 
 
+@pytest.fixture(scope="module")
+def linux64_csv(master, tmp_path_factory):
+    """(ssp, mode) -> CSV of the linux64 fmu-master on the shipped SSP (computed once)."""
+    cache: dict[tuple[Path, str], Path] = {}
+
+    def get(ssp: Path, mode: str) -> Path:
+        if (ssp, mode) not in cache:
+            out = tmp_path_factory.mktemp("linux64") / f"{ssp.stem}-{mode}.csv"
+            r = subprocess.run([str(master), "simulate", str(_need(ssp)), "--interpolation", mode,
+                                "--quiet", "--output", str(out)],
+                               capture_output=True, text=True, timeout=QEMU_TIMEOUT, check=False)
+            assert r.returncode == 0, f"linux64 fmu-master failed:\n{r.stderr[-3000:]}"
+            cache[(ssp, mode)] = out
+        return cache[(ssp, mode)]
+
+    return get
+
+
+@pytest.fixture(scope="module")
+def ssp_copy(tmp_path_factory):
+    """ssp -> its copy with the AArch64 libraries (made once)."""
+    cache: dict[Path, Path] = {}
+
+    def get(ssp: Path) -> Path:
+        if ssp not in cache:
+            cache[ssp] = aarch64_ssp(_need(ssp), tmp_path_factory.mktemp("aarch64") / ssp.name)
+        return cache[ssp]
+
+    return get
+
+
+@pytest.mark.parametrize("cpu", QEMU_CPUS)
 @pytest.mark.parametrize("mode", ["zoh", "ramp"])
 @pytest.mark.parametrize("ssp", SSPS, ids=[s.stem for s in SSPS])
-def test_master_under_qemu_equals_linux64_bit_for_bit(ssp, mode, master, tmp_path,
-                                                       report):
-    _need(ssp)
+def test_master_under_qemu_equals_linux64_bit_for_bit(ssp, mode, cpu, linux64_csv, ssp_copy,
+                                                       tmp_path, report):
     exe = qemu()
-    lin_csv, a64_csv = tmp_path / "linux64.csv", tmp_path / "aarch64.csv"
-    r = subprocess.run([str(master), "simulate", str(ssp), "--interpolation", mode,
-                        "--quiet", "--output", str(lin_csv)],
-                       capture_output=True, text=True, timeout=QEMU_TIMEOUT, check=False)
-    assert r.returncode == 0, f"linux64 fmu-master failed:\n{r.stderr[-3000:]}"
-    copy = aarch64_ssp(ssp, tmp_path / ssp.name)
+    lin_csv, a64_csv = linux64_csv(ssp, mode), tmp_path / "aarch64.csv"
     try:
-        r = subprocess.run([exe, "-L", str(SYSROOT), str(_need(MASTER)), "simulate", str(copy),
+        r = subprocess.run([exe, "-cpu", cpu, "-L", str(SYSROOT), str(_need(MASTER)), "simulate",
+                            str(ssp_copy(ssp)),
                             "--interpolation", mode, "--quiet", "--output", str(a64_csv)],
                            capture_output=True, text=True, timeout=QEMU_TIMEOUT, check=False)
     except subprocess.TimeoutExpired:
@@ -274,10 +333,86 @@ def test_master_under_qemu_equals_linux64_bit_for_bit(ssp, mode, master, tmp_pat
     assert lin[0] == a64[0], f"columns differ: {lin[0]} / {a64[0]}"
     different = [i for i, (x, y) in enumerate(zip(lin, a64)) if x != y]
     if different or len(lin) != len(a64):
-        report(f"aarch64 vs linux64 {ssp.stem} ({mode}): {len(different)} rows differ, "
+        report(f"aarch64 ({cpu}) vs linux64 {ssp.stem} ({mode}): {len(different)} rows differ, "
                f"{largest_difference(lin_csv, a64_csv)}")
     assert len(lin) == len(a64) and not different, \
         (f"{ssp.stem} {mode}: {len(different)} of {len(lin)} CSV rows differ; first: "
          f"{lin[different[0]] if different else ''} / {a64[different[0]] if different else ''}")
-    report(f"aarch64 fmu-master under qemu vs linux64, {ssp.stem} ({mode}): {len(lin) - 1} rows "
+    report(f"aarch64 fmu-master under qemu -cpu {cpu} vs linux64, {ssp.stem} ({mode}): {len(lin) - 1} rows "
            f"x {lin[0].count(',') + 1} columns byte-identical")
+
+
+@pytest.fixture(scope="module")
+def aarch64_dist(tmp_path_factory) -> Path:
+    """A directory with a copy of every dist/<model>.fmu holding the AArch64 library (for the
+    test binaries' ``FMU_DIST_DIR``)."""
+    out = tmp_path_factory.mktemp("aarch64-dist")
+    for name, path in sorted(FMUS.items()):
+        (out / path.name).write_bytes(aarch64_fmu(_need(path).read_bytes()))
+    return out
+
+
+def aarch64_test_binary(name: str) -> Path:
+    found = sorted((p for p in (RELEASE / "deps").glob(f"{name}-*")
+                    if p.suffix == "" and p.is_file() and elf_header(p)[3] == EM_AARCH64),
+                   key=lambda p: p.stat().st_mtime)
+    if not found:
+        pytest.fail(f"no AArch64 build of the {name} test under {RELEASE / 'deps'}: run "
+                    f"./scripts/build", pytrace=False)
+    return found[-1]
+
+
+def run_aarch64_test(name: str, dist: Path, *args: str,
+                     extra_env=None) -> subprocess.CompletedProcess:
+    runner = [qemu(), "-cpu", "max", "-L", str(SYSROOT)]
+    # RELIABILITY_RUNNER: reliability_state starts its fresh-process child through qemu too
+    env = {**os.environ, "FMU_DIST_DIR": str(dist), "RELIABILITY_RUNNER": " ".join(runner),
+           **(extra_env or {})}
+    try:
+        return subprocess.run([*runner, str(aarch64_test_binary(name)), *args, "--test-threads=1",
+                               "--nocapture"], cwd=ROOT, env=env, capture_output=True,
+                              text=True, timeout=QEMU_TIMEOUT * 3, check=False)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{name} under qemu-aarch64 did not finish in {QEMU_TIMEOUT * 3} s")
+
+
+def test_bad_inputs_under_qemu_answer_as_on_linux(aarch64_dist, tmp_path, report):
+    table = tmp_path / "bad-inputs.md"
+    r = run_aarch64_test("reliability_bad_inputs", aarch64_dist,
+                         extra_env={"BAD_INPUTS_TABLE": str(table)})
+    assert r.returncode == 0 and "test result: ok" in r.stdout, \
+        f"reliability_bad_inputs (AArch64) failed ({r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    assert table.is_file(), "the AArch64 run wrote no bad-input table"
+    linux = (ROOT / "docs" / "bad-inputs.md").read_text().splitlines()
+    a64 = table.read_text().splitlines()
+    different = [(a, b) for a, b in zip(linux, a64) if a != b]
+    assert len(linux) == len(a64) and not different, \
+        f"the aarch64 answers differ from docs/bad-inputs.md (Linux) in {len(different)} rows: {different[:3]}"
+    report(f"aarch64 bad inputs under qemu: {len(a64)} table lines identical to the linux64 table")
+
+
+def test_fmu_state_bytes_under_qemu_answer_as_on_linux(aarch64_dist, report):
+    r = run_aarch64_test("reliability_state", aarch64_dist)
+    assert r.returncode == 0 and "test result: ok" in r.stdout and " 0 failed" in r.stdout, \
+        f"reliability_state (AArch64) failed ({r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    lin = linux_test("reliability_state")
+    a, l = figures(r.stderr + r.stdout), figures(lin.stderr + lin.stdout)
+    assert l, "the Linux run printed no figure"
+    assert a == l, f"aarch64: {a}\nlinux64: {l}"
+    report(f"aarch64 FMU-state bytes under qemu: {len(a)} reported figures identical to linux64")
+
+
+def test_fuzz_corpus_under_qemu_reaches_the_linux_outcomes(aarch64_dist, report):
+    env = {"FUZZ_PRINT_COVERAGE": "1"}
+    r = run_aarch64_test("reliability_fuzz", aarch64_dist, "corpus_replays_cleanly", extra_env=env)
+    assert r.returncode == 0 and "test result: ok. 1 passed" in r.stdout, \
+        f"reliability_fuzz (AArch64) failed ({r.returncode}):\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    lin = linux_test("reliability_fuzz", "corpus_replays_cleanly", extra_env=env)
+    a_out, a_sum = corpus_outcomes(r.stderr + r.stdout)
+    l_out, l_sum = corpus_outcomes(lin.stderr + lin.stdout)
+    assert l_out, "the Linux run printed no outcome"
+    assert a_out == l_out, (f"outcomes only on aarch64: {sorted(a_out - l_out)[:5]}; only on "
+                            f"linux64: {sorted(l_out - a_out)[:5]}")
+    assert a_sum == l_sum, f"{a_sum} / {l_sum}"
+    report(f"aarch64 fuzz corpus under qemu: {len(a_out)} outcomes, the same as linux64; "
+           f"{a_sum[0] if a_sum else ''}")

@@ -20,9 +20,14 @@ use std::sync::Mutex;
 
 // x86-64 Linux loads the linux64 binaries; the Windows build of reliability_fuzz and
 // reliability_bad_inputs (scripts/win64.sh, run under Wine by tests/python/test_win64.py)
-// loads the win64 DLLs.
-#[cfg(not(all(target_arch = "x86_64", any(target_os = "linux", windows))))]
-compile_error!("the reliability tests load the linux64 or win64 binaries of the FMUs (x86-64 Linux or Windows only)");
+// loads the win64 DLLs; the AArch64 Linux build (scripts/aarch64.sh, run under qemu by
+// tests/python/test_aarch64.py) loads `binaries/linux64` of FMU copies that hold the AArch64
+// libraries there (FMI 2.0's folder for 64-bit Linux, as fmpy reads it on Arm).
+#[cfg(not(any(
+    all(target_arch = "x86_64", any(target_os = "linux", windows)),
+    all(target_arch = "aarch64", target_os = "linux")
+)))]
+compile_error!("the reliability tests load the linux64 or win64 binaries of the FMUs (x86-64 Linux or Windows, AArch64 Linux)");
 
 // --------------------------------------------------------------------------------------------
 // Loading

@@ -450,6 +450,8 @@ fn f3_a_state_cannot_restore_the_fatal_state() {
 }
 
 const CHILD_ENV: &str = "RELIABILITY_STATE_CHILD";
+/// Command line of the emulator this test binary runs under, if any (see its use below).
+const RUNNER_ENV: &str = "RELIABILITY_RUNNER";
 
 /// A state of `name` in state-machine state `which`, and what the parent saw.
 fn state_in(name: &str, which: &str) -> (Vec<u8>, Vec<f64>) {
@@ -622,7 +624,19 @@ fn states_of_every_phase_restore_in_a_fresh_process() {
     }
     std::fs::write(&input, &data).unwrap();
     let exe = std::env::current_exe().unwrap();
-    let out = std::process::Command::new(&exe)
+    // Under an emulator (tests/python/test_aarch64.py runs this binary with qemu-aarch64 and no
+    // binfmt_misc registration), the child must be started through it too: RELIABILITY_RUNNER
+    // is the emulator's command line (whitespace-separated), like cargo's target runner.
+    let runner: Vec<String> = std::env::var(RUNNER_ENV).unwrap_or_default().split_whitespace().map(String::from).collect();
+    let mut cmd = match runner.split_first() {
+        Some((program, args)) => {
+            let mut c = std::process::Command::new(program);
+            c.args(args).arg(&exe);
+            c
+        }
+        None => std::process::Command::new(&exe),
+    };
+    let out = cmd
         .args(["--exact", "fresh_process_child", "--nocapture", "--test-threads=1"])
         .env(CHILD_ENV, format!("{};{}", input.display(), output.display()))
         .output()
