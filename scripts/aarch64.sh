@@ -48,13 +48,19 @@ aarch64_cargo() {
     zigbuild="$VENV_DIR/bin/cargo-zigbuild"
     [ -x "$zigbuild" ] || die "cargo-zigbuild not found at $zigbuild: run ./scripts/setup"
     bin="$(aarch64_bin_dir)" || exit 1
-    # RUSTUP_TOOLCHAIN etc. would make a rustup proxy pick its own toolchain: not wanted here.
-    env -u RUSTUP_TOOLCHAIN -u RUSTUP_HOME_OVERRIDE \
+    # Run from the target directory, with --manifest-path: cargo-zigbuild hands bindgen (fmi-sys)
+    # the include directories `zig cc` reports, and zig reports them relative to the working
+    # directory when they lie under it (.venv/...); build scripts run elsewhere, so from the
+    # repository root bindgen would not find <stddef.h> for the target.
+    local dir
+    dir="$(aarch64_target_dir)"
+    mkdir -p "$dir"
+    (cd "$dir" && exec env -u RUSTUP_TOOLCHAIN -u RUSTUP_HOME_OVERRIDE \
         PATH="$bin:$PATH" CARGO="$bin/cargo" \
         RUSTC="$bin/rustc" RUSTDOC="$bin/rustdoc" RUSTC_BOOTSTRAP=1 \
         CARGO_TARGET_DIR="$(aarch64_target_dir)" \
         CARGO_ZIGBUILD_PYTHON_PATH="$VENV_PY" \
-        "$zigbuild" "$@"
+        "$zigbuild" "$@" --manifest-path "$REPO_ROOT/Cargo.toml")
 }
 
 aarch64_versions() {
