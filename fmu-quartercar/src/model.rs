@@ -1,7 +1,7 @@
 //! The quarter car's state and its [`Model`] implementation: a thin layer over
 //! [`crate::suspension`] and [`crate::road`].
 
-use crate::road::{Road, RoadKind, RoadSegment};
+use crate::road::{Road, RoadKind};
 use crate::suspension::{self, CarParameters, Propagator};
 use crate::variables::{INFO, VARIABLES};
 use fmi2_export::Model;
@@ -60,10 +60,7 @@ impl QuarterCar {
         if self.road.kind == RoadKind::External {
             return self.z_r_der;
         }
-        match self.road.segment(self.time, self.z_r_external) {
-            RoadSegment::Constant(_) => 0.0,
-            RoadSegment::Sine { amplitude, omega, phase_at_t } => amplitude * omega * libm::cos(phase_at_t),
-        }
+        self.road.segment(self.time, self.z_r_external).rate(0.0)
     }
     /// `[v_b, a_b, v_w, a_w]` at the current time and inputs.
     pub fn state_rates(&self) -> [f64; 4] {

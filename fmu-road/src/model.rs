@@ -1,0 +1,215 @@
+//! The road's state and its [`Model`] implementation: a thin layer over [`crate::profile`] and
+//! [`crate::iso8608`].
+
+use crate::iso8608::{Harmonics, Spectrum};
+use crate::profile::{Kind, Profile, Sample};
+use crate::variables::{INFO, VARIABLES};
+use fmi2_export::Model;
+use model_description::{ModelInfo, Variable};
+use serde::{Deserialize, Serialize};
+
+/// Everything the road FMU knows. Field values come from the variable table's start values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Road {
+    pub profile: Profile,
+    pub spectrum: Spectrum,
+    /// Seed of the random phases (the FMU's Integer `seed`, `>= 0`).
+    pub seed: i32,
+    /// The random profile's harmonics, generated from `spectrum` and `seed` at initialization.
+    pub harmonics: Harmonics,
+    /// Current time (set by the step, `fmi2SetTime` and initialization).
+    pub time: f64,
+    /// `z_r` and its derivatives at [`Road::time`] (recomputed whenever the time changes: the
+    /// getters only read it).
+    pub sample: Sample,
+    /// Model Exchange: the level of a square bump or step, updated only at its edges (time
+    /// events), so an integrator step ending on an edge sees the level before it. `None`
+    /// (Co-Simulation, and before the first event): the profile at [`Road::time`].
+    pub level: Option<f64>,
+}
+
+impl Road {
+    fn refresh(&mut self) {
+        self.sample = self.profile.sample(&self.harmonics, self.time);
+    }
+    pub fn z_r(&self) -> f64 {
+        match self.level {
+            Some(level) if self.profile.is_piecewise_constant() => level,
+            _ => self.sample.z,
+        }
+    }
+    pub fn rate(&self) -> f64 {
+        self.sample.rate
+    }
+    pub fn distance(&self) -> f64 {
+        self.profile.x(self.time)
+    }
+}
+
+impl Model for Road {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+    fn variables() -> &'static [Variable<Self>] {
+        VARIABLES
+    }
+    fn blank() -> Self {
+        Road {
+            profile: Profile { kind: Kind::Iso8608, height: 0.0, start: 0.0, width: 1.0, frequency: 1.0, speed: 0.0, x_start: 0.0 },
+            spectrum: Spectrum { class: 1, waviness: 2.0, n_min: 0.011, n_max: 2.83, harmonics: 0 },
+            seed: 0,
+            harmonics: Harmonics::default(),
+            time: 0.0,
+            sample: Sample::default(),
+            level: None,
+        }
+    }
+    /// The band must be `0 < n_min < n_max` (the ranges check each end alone).
+    fn validate(&self) -> Result<(), String> {
+        let s = &self.spectrum;
+        if !(s.n_min < s.n_max) {
+            return Err(format!("n_min = {} must be below n_max = {} (the spatial band of the random profile)", s.n_min, s.n_max));
+        }
+        Ok(())
+    }
+    /// Generates the harmonics (every parameter set before initialization ends calls this
+    /// again, so the last values count).
+    fn initialize(&mut self, t: f64) {
+        self.harmonics = self.spectrum.harmonics(self.seed.max(0) as u64);
+        self.time = t;
+        self.level = None;
+        self.refresh();
+    }
+    /// The road is a function of time: the step moves the time and evaluates the profile at
+    /// the step's end (right-continuous: on an edge, the level after it).
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        let s = self.profile.sample(&self.harmonics, t + h);
+        if !(s.z.is_finite() && s.rate.is_finite() && s.accel.is_finite()) {
+            return Err(format!(
+                "non-finite road at t = {} (z_r = {}, dz_r = {}, d2z_r/dt2 = {}; speed = {}, bump_height = {})",
+                t + h, s.z, s.rate, s.accel, self.profile.speed, self.profile.height
+            ));
+        }
+        self.time = t + h;
+        self.sample = s;
+        self.level = None;
+        Ok(())
+    }
+
+    /// Exact first derivatives: `z_r' = dz_r`, `dz_r' = d2z_r/dt2`, `distance' = speed` (0 for
+    /// the held level of a bump or step).
+    fn output_derivative(&self, vr: u32, _order: i32) -> Result<f64, String> {
+        Ok(match VARIABLES.get(vr as usize).map(|v| v.name) {
+            Some("z_r") => self.sample.rate,
+            Some("dz_r") => self.sample.accel,
+            Some("distance") => self.profile.speed,
+            _ => return Err(format!("value reference {vr} is not an output of road")),
+        })
+    }
+
+    /// No continuous state: Model Exchange with 0 states (time events only).
+    const NUMBER_OF_STATES: usize = 0;
+    fn states(&self, _x: &mut [f64]) {}
+    fn derivatives(&self, _dx: &mut [f64]) {}
+    fn set_states(&mut self, _x: &[f64]) {}
+    fn set_time(&mut self, t: f64) {
+        self.time = t;
+        self.refresh();
+    }
+    /// At an event at `t` a bump's or step's level becomes the level after `t`; the next time
+    /// event is its next edge.
+    fn update_discrete_states(&mut self, t: f64) -> Option<f64> {
+        self.time = t;
+        self.refresh();
+        self.level = self.profile.is_piecewise_constant().then_some(self.sample.z);
+        self.profile.next_jump(t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi2_export::instance::model_with_start_values;
+
+    #[test]
+    fn the_table_is_valid_and_its_starts_are_the_defaults() {
+        model_description::check_table(&INFO, VARIABLES).expect("table");
+        fmi2_export::check_model_exchange_view::<Road>().expect("ME view");
+        let mut m = model_with_start_values::<Road>();
+        m.initialize(0.0);
+        assert_eq!(m.profile.kind, Kind::Iso8608);
+        assert_eq!((m.spectrum.class, m.spectrum.waviness, m.spectrum.n_min, m.spectrum.n_max, m.spectrum.harmonics), (3, 2.0, 0.011, 2.83, 2048));
+        assert_eq!(m.harmonics.n.len(), 2048);
+    }
+
+    #[test]
+    fn declared_capabilities_match_the_implementation() {
+        fmi2_export::structure_check::check_declared_capabilities::<Road>().unwrap();
+        assert!(!INFO.co_simulation.provides_directional_derivative);
+    }
+
+    /// Co-Simulation steps of any size land on the same profile: z_r(t) is a function of time.
+    #[test]
+    fn steps_evaluate_the_profile_at_their_end() {
+        let mut a = model_with_start_values::<Road>();
+        a.initialize(0.0);
+        let mut b = a.clone();
+        for n in 0..1000 {
+            a.do_step(n as f64 * 1e-3, 1e-3).unwrap();
+        }
+        b.do_step(0.0, 0.5).unwrap();
+        b.do_step(0.5, 0.5).unwrap();
+        assert!((a.time - 1.0).abs() < 1e-12);
+        let c = a.profile.sample(&a.harmonics, a.time);
+        assert_eq!(a.sample, c);
+        assert!((a.z_r() - b.z_r()).abs() < 1e-12, "{} vs {}", a.z_r(), b.z_r());
+    }
+
+    /// Output derivatives against central differences in time (1e-6 relative).
+    #[test]
+    fn output_derivatives_match_finite_differences() {
+        for kind in [Kind::Iso8608, Kind::Sine, Kind::CosineBump] {
+            let mut m = model_with_start_values::<Road>();
+            m.profile.kind = kind;
+            m.initialize(0.0);
+            m.set_time(0.73);
+            let d = 1e-6;
+            let at = |t: f64| m.profile.sample(&m.harmonics, t);
+            let (lo, hi) = (at(0.73 - d), at(0.73 + d));
+            let vr = fmi2_export::structure_check::value_reference::<Road>;
+            let (dz, ddz) = (m.output_derivative(vr("z_r"), 1).unwrap(), m.output_derivative(vr("dz_r"), 1).unwrap());
+            assert!(((hi.z - lo.z) / (2.0 * d) - dz).abs() <= 1e-6 * dz.abs().max(1e-3), "{kind:?}");
+            assert!(((hi.rate - lo.rate) / (2.0 * d) - ddz).abs() <= 1e-6 * ddz.abs().max(1e-2), "{kind:?}");
+            assert_eq!(m.output_derivative(vr("distance"), 1).unwrap(), m.profile.speed);
+        }
+    }
+
+    /// Model Exchange holds a bump's level between its edges, which are time events.
+    #[test]
+    fn model_exchange_holds_the_bump_between_edges() {
+        let mut m = model_with_start_values::<Road>();
+        m.profile.kind = Kind::SquareBump;
+        m.initialize(0.0);
+        assert_eq!(m.update_discrete_states(0.0), Some(m.profile.start));
+        m.set_time(m.profile.start);
+        assert_eq!(m.z_r(), 0.0, "the left limit until the event");
+        assert_eq!(m.update_discrete_states(m.profile.start), Some(m.profile.start + m.profile.width));
+        assert_eq!(m.z_r(), m.profile.height);
+    }
+
+    #[test]
+    fn a_non_finite_step_is_an_error_not_a_panic() {
+        let mut m = model_with_start_values::<Road>();
+        m.profile.speed = 1e300;
+        m.initialize(0.0);
+        let err = m.do_step(0.0, 1.0).unwrap_err();
+        assert!(err.contains("speed"), "{err}");
+    }
+
+    #[test]
+    fn an_empty_band_is_rejected() {
+        let mut m = model_with_start_values::<Road>();
+        m.spectrum.n_min = 3.0;
+        assert!(m.validate().unwrap_err().contains("n_min = 3"));
+    }
+}
