@@ -16,6 +16,10 @@ reading ``STAGE/<model>.fmu``.
 * ``quarter_car/plot.png``: the car over its default road (the 5 cm square bump) coupled with
   ``mr_damper`` at 0, 1 and 2 V, fixed-step master with a 1 ms communication step;
 * ``damper_rig/plot.png``: the rig coupled with ``mr_damper`` for the waveforms of Table 2;
+* ``road/plot.png`` (role ``road``): ISO 8608 classes B, C, D at 20 m/s, profile and Welch
+  PSD against the class's reference line;
+* ``semi_active_controller/plot.png`` (role ``controller``): the laws' outputs over a grid of
+  inputs (algebraic, no time);
 * ``model.png``: a schematic icon drawn with matplotlib patches (256 x 256 px).
 
 A plant other than these two has no plot here: the script fails and names it.
@@ -236,6 +240,95 @@ def plot_car(car_fmu: Path, damper_fmu: Path, path: Path, tmp: Path) -> None:
     plt.close(fig)
 
 
+#: ISO 8608 classes of the road plot (code, letter)
+ROAD_CLASSES = ((2, "B"), (3, "C"), (4, "D"))
+
+
+def road_samples(road_fmu: Path, tmp: Path, iso_class: int, speed: float, t_end: float,
+                 h: float) -> np.ndarray:
+    """z_r of the road FMU (kind 5, seed 1, its default speed ``speed``) at t = 0, h, ...,
+    t_end."""
+    md = read_model_description(str(road_fmu))
+    default = {v.name: v.start for v in md.modelVariables}
+    assert float(default["speed"]) == speed, "the plot uses the road's default speed"
+    r = Slave(road_fmu, f"road_{iso_class}", tmp, integers={"iso_class": iso_class})
+    n = int(round(t_end / h))
+    z = np.empty(n + 1)
+    try:
+        for i in range(n + 1):
+            (z[i],) = r.get("z_r")
+            if i < n:
+                r.step(i * h, h)
+    finally:
+        r.close()
+    return z
+
+
+def plot_road(road_fmu: Path, path: Path, tmp: Path) -> None:
+    from scipy.signal import welch
+
+    speed, h, t_end = 20.0, 5e-3, 100.0
+    fig, (ax_z, ax_p) = plt.subplots(1, 2, figsize=(9.0, 3.8), layout="constrained")
+    n = np.logspace(np.log10(0.011), np.log10(2.83), 50)
+    for (code, letter), color in zip(ROAD_CLASSES, COLORS):
+        z = road_samples(road_fmu, tmp, code, speed, t_end, h)
+        t = np.arange(z.size) * h
+        keep = t <= 10.0
+        ax_z.plot(t[keep], 1e3 * z[keep], color=color, lw=0.8, label=f"class {letter}")
+        f, pxx = welch(z, fs=1 / h, nperseg=8192)
+        ok = (f >= 0.011 * speed) & (f <= 2.83 * speed)
+        ax_p.loglog(f[ok] / speed, pxx[ok] * speed, color=color, lw=0.8, label=f"class {letter}")
+        ax_p.loglog(n, 16e-6 * 4.0 ** (code - 1) * (n / 0.1) ** -2.0, color=color, ls="--", lw=1.2)
+    ax_z.set(xlabel="t [s]", ylabel="z_r [mm]", title=f"ISO 8608 profiles at {speed:g} m/s, seed 1")
+    ax_p.set(xlabel="n [cycles/m]", ylabel="Gd(n) [m$^3$]",
+             title="Welch PSD (solid) vs reference (dashed)")
+    for ax in (ax_z, ax_p):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.savefig(path, dpi=100, metadata=METADATA)
+    plt.close(fig)
+
+
+#: control laws of the controller plot (code, name)
+LAWS = ((1, "on-off skyhook"), (2, "skyhook"), (3, "groundhook"), (4, "hybrid"))
+
+
+def plot_controller(ctrl_fmu: Path, path: Path, tmp: Path) -> None:
+    """The controller alone: its outputs evaluated at a grid of inputs (no time: the laws are
+    algebraic). Left: skyhook voltage against v_b for three piston velocities (w = 0.9
+    sign(v_rel)); right: the requested force of each law against v_rel at v_b = 0.1 m/s."""
+    fig, (ax_u, ax_f) = plt.subplots(1, 2, figsize=(9.0, 3.8), layout="constrained")
+    v_b = np.linspace(-0.4, 0.4, 161)
+    c = Slave(ctrl_fmu, "controller_u", tmp, integers={"law": 2})
+    try:
+        for v_rel, color in zip((0.05, 0.15, -0.1), COLORS):
+            u = []
+            for vb in v_b:
+                c.set(v_b=vb, v_w=vb - v_rel, v_rel=v_rel, w=0.9 * math.copysign(1.0, v_rel))
+                u.append(c.get("u")[0])
+            ax_u.plot(v_b, u, color=color, label=f"v_rel = {v_rel:g} m/s")
+    finally:
+        c.close()
+    v_rel = np.linspace(-0.4, 0.4, 161)
+    for (code, name), color in zip(LAWS, COLORS + ("#d62728",)):
+        c = Slave(ctrl_fmu, f"controller_{code}", tmp, integers={"law": code})
+        try:
+            f = []
+            for vr in v_rel:
+                c.set(v_b=0.1, v_w=0.1 - vr, v_rel=vr, w=0.9 * math.copysign(1.0, vr))
+                f.append(c.get("F_desired")[0])
+        finally:
+            c.close()
+        ax_f.plot(v_rel, f, color=color, label=name)
+    ax_u.set(xlabel="v_b [m/s]", ylabel="u [V]", title="skyhook, inverse of eq. (1), u_max = 2 V")
+    ax_f.set(xlabel="v_rel [m/s]", ylabel="F_desired [N]", title="requests at v_b = 0.1 m/s (F*v_rel >= 0)")
+    for ax in (ax_u, ax_f):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.savefig(path, dpi=100, metadata=METADATA)
+    plt.close(fig)
+
+
 def _icon_axes():
     fig = plt.figure(figsize=(2.56, 2.56), dpi=100)
     ax = fig.add_axes((0, 0, 1, 1))
@@ -334,6 +427,30 @@ def icon_rig(path: Path) -> None:
     plt.close(fig)
 
 
+def icon_road(path: Path) -> None:
+    fig, ax = _icon_axes()
+    xs = np.linspace(5, 95, 200)
+    ys = 45 + 8 * np.sin(xs / 7) + 5 * np.sin(xs / 2.3 + 1) + 3 * np.sin(xs / 1.1)
+    ax.fill_between(xs, 10, ys, color="#7f8c8d")
+    ax.plot(xs, ys, color="k", lw=3)
+    ax.add_patch(patches.Circle((50, 72), 14, facecolor="white", edgecolor="k", lw=4))
+    ax.add_patch(patches.Circle((50, 72), 4, facecolor="k"))
+    fig.savefig(path, dpi=100, metadata=METADATA)
+    plt.close(fig)
+
+
+def icon_controller(path: Path) -> None:
+    fig, ax = _icon_axes()
+    ax.add_patch(patches.FancyBboxPatch((15, 25), 70, 50, boxstyle="round,pad=2",
+                                        facecolor="#d0d4da", edgecolor="k", lw=3))
+    ax.text(50, 50, "u(v)", ha="center", va="center", fontsize=24, fontweight="bold")
+    for y in (35, 65):
+        ax.plot([2, 15], [y, y], color="k", lw=3)
+    ax.plot([85, 98], [50, 50], color="#c0392b", lw=4)
+    fig.savefig(path, dpi=100, metadata=METADATA)
+    plt.close(fig)
+
+
 def make_assets(stage: Path, out: Path) -> list[Path]:
     """Icon and plot of every FMU of fmus.txt, simulated from ``stage/<model>.fmu``."""
     from fmu_list import FMUS
@@ -359,8 +476,14 @@ def make_assets(stage: Path, out: Path) -> list[Path]:
             elif f.model == "damper_rig":
                 icon_rig(d / "model.png")
                 plot_rig(fmu[f.model], fmu["mr_damper"], d / "plot.png", tmp)
+            elif f.role == "road":
+                icon_road(d / "model.png")
+                plot_road(fmu[f.model], d / "plot.png", tmp)
+            elif f.role == "controller":
+                icon_controller(d / "model.png")
+                plot_controller(fmu[f.model], d / "plot.png", tmp)
             else:
-                raise ValueError(f"no icon and plot for the plant {f.model} (add them here)")
+                raise ValueError(f"no icon and plot for the {f.role} {f.model} (add them here)")
             written += [d / "model.png", d / "plot.png"]
     return written
 

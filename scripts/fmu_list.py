@@ -1,7 +1,8 @@
 """The one list of shipped FMUs, read from ``fmus.txt`` at the repository root.
 
-``FMUS`` is a tuple of :class:`Fmu` (model identifier, cargo package, role ``damper`` or
-``plant``) in file order; ``cosim.FMUS`` re-exports it. ``scripts/build`` and
+``FMUS`` is a tuple of :class:`Fmu` (model identifier, cargo package, role ``damper``,
+``plant``, ``controller`` (drives a damper's coil) or ``road`` (drives a plant's road input)) in
+file order; ``cosim.FMUS`` re-exports it. ``scripts/build`` and
 ``tests/rust/common`` read the same file, so a new row reaches the build and every generic test.
 """
 
@@ -13,7 +14,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 LIST = REPO / "fmus.txt"
 DIST = REPO / "dist"
-ROLES = ("damper", "plant")
+ROLES = ("damper", "plant", "controller", "road")
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,8 @@ FMUS = parse(LIST.read_text())
 MODELS = tuple(f.model for f in FMUS)
 DAMPERS = tuple(f for f in FMUS if f.role == "damper")
 PLANTS = tuple(f for f in FMUS if f.role == "plant")
+CONTROLLERS = tuple(f for f in FMUS if f.role == "controller")
+ROADS = tuple(f for f in FMUS if f.role == "road")
 
 
 def by_model(model: str) -> Fmu:

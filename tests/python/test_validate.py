@@ -85,6 +85,13 @@ def test_fmpy_command_line_validate(model):
 EVERY_DAMPER = {"v_rel": ("input", "Real", "m/s"), "F": ("output", "Real", "N"),
                 "E_dissipated": ("output", "Real", "J")}
 EVERY_PLANT = {"v_rel": ("output", "Real", "m/s"), "x_rel": ("output", "Real", "m")}
+#: a controller drives a damper's coil from the plant's velocities; a road drives a plant's
+#: external road input (docs/contract.md)
+EVERY_CONTROLLER = {"v_b": ("input", "Real", "m/s"), "v_w": ("input", "Real", "m/s"),
+                    "v_rel": ("input", "Real", "m/s"), "u": ("output", "Real", "V")}
+EVERY_ROAD = {"z_r": ("output", "Real", "m"), "dz_r": ("output", "Real", "m/s")}
+CONTRACT_OF_ROLE = {"damper": EVERY_DAMPER, "plant": EVERY_PLANT,
+                    "controller": EVERY_CONTROLLER, "road": EVERY_ROAD}
 RIG_CONTRACT = {
     "F": ("input", "Real", "N"), "x_rel": ("output", "Real", "m"),
     "v_rel": ("output", "Real", "m/s"), "a_rel": ("output", "Real", "m/s2"),
@@ -115,15 +122,23 @@ def _deviations(path, contract) -> list[str]:
 @pytest.mark.parametrize("model", MODELS)
 def test_every_fmu_honours_its_role(model):
     """Dampers: v_rel in, F and E_dissipated out; plants: v_rel and x_rel out and one Real
-    force input [N] (what scripts/couple.py connects); the rig: its full table."""
+    force input [N] (what scripts/couple.py connects); the rig: its full table; controllers:
+    v_b, v_w, v_rel in, u out, no continuous state; roads: z_r and dz_r out, no input."""
     path = _shipped(model)
-    contract = EVERY_DAMPER if ROLE[model] == "damper" else EVERY_PLANT
+    contract = CONTRACT_OF_ROLE[ROLE[model]]
     wrong = _deviations(path, {**contract, **(RIG_CONTRACT if model == "damper_rig" else {})})
     if ROLE[model] == "plant":
         md = read_model_description(str(path))
         forces = [v.name for v in md.modelVariables if v.causality == "input" and v.unit == "N"]
         if len(forces) != 1:
             wrong.append(f"force inputs [N]: {forces}, expected exactly one")
+    if ROLE[model] in ("controller", "road"):
+        md = read_model_description(str(path))
+        if md.numberOfContinuousStates:
+            wrong.append(f"{md.numberOfContinuousStates} continuous states, expected none")
+        inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+        if ROLE[model] == "road" and inputs:
+            wrong.append(f"a road has no inputs, found {inputs}")
     assert not wrong, f"{path.name} deviates from docs/contract.md:\n" + "\n".join(wrong)
 
 

@@ -10,10 +10,11 @@ const DOC: DocContent = DocContent {
     sections: include_str!("../../doc/sections.html"),
     figures: &[Figure {
         path: "documentation/plot.png",
-        caption: "The controller FMU in the loop of the quarter car (quarter_car + mr_damper + this FMU + road, \
-                  ISO 8608 class C at 20 m/s, seed 1, fmu-master Jacobi 1 ms): the coil voltage of the \
-                  continuous skyhook law (left) and the requested force against the piston velocity \
-                  (right; the passivity rule keeps F_desired*v_rel >= 0). Simulated by scripts/fmu_assets.py.",
+        caption: "The controller FMU alone, its outputs evaluated over a grid of inputs (the laws are \
+                  algebraic): the continuous skyhook's coil voltage against the body velocity for three \
+                  piston velocities, w = 0.9 sign(v_rel), saturated to [0, 2] V (left); the requested force \
+                  of each law against the piston velocity at v_b = 0.1 m/s (right; F_desired*v_rel >= 0). \
+                  Evaluated with this FMU (fmpy) by scripts/fmu_assets.py.",
     }],
 };
 

@@ -79,6 +79,28 @@ static TABLE: &[Drive] = &[
         // the states diverge
         overflow_inputs: &[("v_rel", 1e200)],
     },
+    Drive {
+        name: "semi_active_controller",
+        // body 1.2 Hz, wheel 7 Hz, so the passivity switches of every law are crossed
+        inputs: &["v_b", "v_w", "v_rel", "w"],
+        signal: |t| {
+            let (v_b, v_w) = (0.2 * (TAU * 1.2 * t).sin(), 0.3 * (TAU * 7.0 * t + 1.0).sin());
+            vec![v_b, v_w, v_b - v_w, 0.9 * (TAU * 1.5 * t).sin()]
+        },
+        parameter: "c_sky",
+        overflow_parameters: &[],
+        // the skyhook request c_sky * v_b overflows
+        overflow_inputs: &[("v_b", 1e306), ("v_rel", 1.0)],
+    },
+    Drive {
+        name: "road",
+        inputs: &[],
+        signal: |_| vec![],
+        parameter: "speed",
+        // the road's second derivative speed^2 * curvature overflows
+        overflow_parameters: &[("speed", 1e300)],
+        overflow_inputs: &[],
+    },
 ];
 
 /// The row of `fmu`; panics when the table has none.

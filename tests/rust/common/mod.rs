@@ -41,7 +41,7 @@ pub struct ShippedFmu {
     pub name: &'static str,
     /// Cargo package (= crate directory).
     pub package: &'static str,
-    /// `damper` or `plant`.
+    /// `damper`, `plant`, `controller` or `road`.
     pub role: &'static str,
 }
 
@@ -55,8 +55,8 @@ pub fn fmus() -> &'static [ShippedFmu] {
             .map(|l| l.split('#').next().unwrap_or("").trim())
             .filter(|l| !l.is_empty())
             .map(|l| match l.split_whitespace().collect::<Vec<_>>().as_slice() {
-                [name, package, role @ ("damper" | "plant")] => ShippedFmu { name, package, role },
-                _ => panic!("fmus.txt: bad row {l:?} (expected `model package damper|plant`)"),
+                [name, package, role @ ("damper" | "plant" | "controller" | "road")] => ShippedFmu { name, package, role },
+                _ => panic!("fmus.txt: bad row {l:?} (expected `model package damper|plant|controller|road`)"),
             })
             .collect()
     })
