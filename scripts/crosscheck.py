@@ -165,6 +165,44 @@ the force held over a communication step).
 )
 
 
+def controller_inputs() -> np.ndarray:
+    """Body velocity 0.2 sin(2 pi 1.2 t), wheel velocity 0.3 sin(2 pi 7 t + 1) m/s, their
+    difference as v_rel and the damper's w = 0.9 sin(2 pi 1.5 t) on a 1 ms grid."""
+    t = np.round(np.arange(0, 3001) * 1e-3, 12)
+    v_b = 0.2 * np.sin(2 * math.pi * 1.2 * t)
+    v_w = 0.3 * np.sin(2 * math.pi * 7.0 * t + 1.0)
+    return _structured({"time": t, "v_b": v_b, "v_rel": v_b - v_w, "v_w": v_w,
+                        "w": 0.9 * np.sin(2 * math.pi * 1.5 * t)})
+
+
+SCENARIOS["semi_active_controller"] = Scenario(
+    model="semi_active_controller", start=0.0, stop=3.0, step=1e-3, rel_tol=1e-6,
+    inputs=controller_inputs, outputs=("u", "F_desired"),
+    readme="""\
+The semi-active controller (default law: continuous skyhook, the inverse of the MR damper's
+eq. (1) with its `w`, saturated to [0, 2] V) fed with test signals on a 1 ms grid: body
+velocity `v_b = 0.2*sin(2*pi*1.2*t)`, wheel velocity `v_w = 0.3*sin(2*pi*7*t + 1)` m/s,
+`v_rel = v_b - v_w` and `w = 0.9*sin(2*pi*1.5*t)`. Algebraic (no state): the outputs are the
+law at the inputs of each communication point.
+""",
+)
+
+
+def no_inputs() -> np.ndarray:
+    return _structured({"time": np.array([0.0, 10.0])})
+
+
+SCENARIOS["road"] = Scenario(
+    model="road", start=0.0, stop=10.0, step=2e-3, rel_tol=1e-6, inputs=no_inputs,
+    outputs=("z_r", "dz_r", "distance"),
+    readme="""\
+The road profile at its defaults: ISO 8608 class C, 20 m/s, seed 1, waviness 2, 2048
+harmonics on 0.011-2.83 cycles/m. No inputs (no `_in.csv`): `z_r`, `dz_r` and the distance are
+functions of time, reproducible bit for bit from the seed.
+""",
+)
+
+
 def generic_damper_inputs(names: tuple[str, ...]) -> Callable[[], np.ndarray]:
     """The bench stroke as ``v_rel`` (and ``x_rel``) and, if the damper has ``u``, the coil
     voltage steps of :func:`damper_inputs`."""

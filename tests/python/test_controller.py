@@ -20,7 +20,7 @@ import random
 
 import numpy as np
 import pytest
-from fmpy.fmi2 import FMICallException
+from fmpy.fmi1 import FMICallException
 
 import cosim
 from paper import ride
