@@ -872,8 +872,9 @@ def exp_ride(ctx: Ctx) -> Section:
                           f"{r['rms_tyre_rel']:.4f}", f"{1e3 * r['rms_travel']:.1f}",
                           f"{1e3 * r['peak_travel']:.1f}", f"{r['mean_p_coil']:.2f}"]
                          for r in rows if r["class"] == "C" and r["speed_m_s"] == 20.0]), "",
-        "Headline: per class and speed, the configuration with the lowest weighted RMS body "
-        "acceleration and its changes against the passive damper:", "",
+        "Headline: per class and speed, the control law with the lowest weighted RMS body "
+        "acceleration and its changes against the passive damper (and the lowest of every "
+        "configuration, the constant voltages included):", "",
         ride_headline_table(head), ""]
     lines += [img(p, p.stem) for p in files]
     lines += ["", "Numbers: `ride_metrics.csv`, `ride_headline.csv`.  What the numbers say "
@@ -884,10 +885,13 @@ def exp_ride(ctx: Ctx) -> Section:
 
 def ride_headline_table(head) -> str:
     return common.md_table(
-        ["class", "speed [m/s]", "best (lowest W_k RMS a_b)", "RMS W_k a_b vs passive",
-         "RMS a_b vs passive", "RMS tyre load vs passive"],
+        ["class", "speed [m/s]", "best law (lowest W_k RMS a_b)", "RMS W_k a_b vs passive",
+         "RMS a_b vs passive", "RMS tyre load vs passive", "lowest of all (incl. constant u)",
+         "its W_k a_b / tyre load vs passive"],
         [[h["class"], f"{h['speed_m_s']:g}", h["best"], f"{h['d_rms_a_w_pct']:+.1f} %",
-          f"{h['d_rms_a_b_pct']:+.1f} %", f"{h['d_rms_tyre_pct']:+.1f} %"] for h in head])
+          f"{h['d_rms_a_b_pct']:+.1f} %", f"{h['d_rms_tyre_pct']:+.1f} %", h["best_overall"],
+          f"{h['overall_d_rms_a_w_pct']:+.1f} % / {h['overall_d_rms_tyre_pct']:+.1f} %"]
+         for h in head])
 
 
 RUNNERS = {"bench": exp_bench, "claims": exp_claims, "voltage-law": exp_voltage_law,

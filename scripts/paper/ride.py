@@ -176,22 +176,31 @@ def change_pct(rows, metric: str) -> dict:
             100.0 * (r[metric] / base[(r["class"], r["speed_m_s"])] - 1.0) for r in rows}
 
 
+#: the closed-loop laws' labels (the headline's candidates)
+LAW_LABELS = tuple(name for _, name in LAWS)
+
+
 def headline(rows) -> list[dict]:
-    """Per class and speed, the law with the lowest weighted RMS body acceleration among the
-    closed-loop laws and the constant voltages, and its changes against passive."""
+    """Per class and speed: the control law (of :data:`LAWS`) with the lowest W_k-weighted RMS
+    body acceleration and its changes against passive; and the configuration that is lowest
+    over every non-passive one (the constant voltages included)."""
     da = change_pct(rows, "rms_a_w")
     dr = change_pct(rows, "rms_a_b")
     dt = change_pct(rows, "rms_tyre_rel")
     out = []
     for (code, letter), speed in itertools.product(CLASSES, SPEEDS):
-        cand = [r for r in rows if r["class"] == letter and r["speed_m_s"] == speed
-                and r["config"] != "passive"]
-        if not cand:
+        here = [r for r in rows if r["class"] == letter and r["speed_m_s"] == speed]
+        laws = [r for r in here if r["config"] in LAW_LABELS]
+        others = [r for r in here if r["config"] != "passive"]
+        if not laws:
             continue
-        best = min(cand, key=lambda r: r["rms_a_w"])
-        k = (letter, speed, best["config"])
+        best = min(laws, key=lambda r: r["rms_a_w"])
+        overall = min(others, key=lambda r: r["rms_a_w"])
+        k, ko = (letter, speed, best["config"]), (letter, speed, overall["config"])
         out.append({"class": letter, "speed_m_s": speed, "best": best["config"],
-                    "d_rms_a_w_pct": da[k], "d_rms_a_b_pct": dr[k], "d_rms_tyre_pct": dt[k]})
+                    "d_rms_a_w_pct": da[k], "d_rms_a_b_pct": dr[k], "d_rms_tyre_pct": dt[k],
+                    "best_overall": overall["config"], "overall_d_rms_a_w_pct": da[ko],
+                    "overall_d_rms_tyre_pct": dt[ko]})
     return out
 
 
@@ -216,7 +225,7 @@ def plot_scatter(rows, path: Path, title: str) -> Path:
     for lab in labels:
         axes[0].scatter([], [], marker=markers[lab], color="w", edgecolor="k", label=lab)
     for c, col in colors.items():
-        axes[0].scatter([], [], marker="s", color=col, label=f"class {c}")
+        axes[0].plot([], [], color=col, lw=6, label=f"class {c}")
     axes[0].legend(fontsize=7, ncol=2)
     fig.suptitle(title, fontsize=10)
     fig.savefig(path, dpi=100, metadata={"Software": None})
@@ -238,7 +247,7 @@ def plot_psd(runs, letter: str, speed: float, path: Path, title: str, warmup=WAR
         ax_p.loglog(f[1:], p[1:], lw=0.9, label=label)
         f, tr = ride_metrics.transmissibility(run["road.z_r"][keep], run["car.z_b"][keep], fs)
         ax_t.loglog(f[1:], tr[1:], lw=0.9, label=label)
-    ax_p.set(xlim=(0.3, 50), xlabel="f [Hz]", ylabel="PSD of a_b [(m/s$^2$)$^2$/Hz]",
+    ax_p.set(xlim=(0.3, 50), ylim=(1e-6, 3), xlabel="f [Hz]", ylabel="PSD of a_b [(m/s$^2$)$^2$/Hz]",
              title="body acceleration PSD")
     ax_t.set(xlim=(0.3, 50), ylim=(1e-3, 5), xlabel="f [Hz]", ylabel="|z_b / z_r| (H1)",
              title="transmissibility road -> body")

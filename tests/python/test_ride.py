@@ -84,7 +84,9 @@ def test_headline_picks_the_lowest_weighted_acceleration(reduced):
     rows = reduced[0]
     head = ride.headline(rows)
     assert len(head) == 1
-    best = min((r for r in rows if r["config"] != "passive"), key=lambda r: r["rms_a_w"])
-    assert head[0]["best"] == best["config"]
+    best = min((r for r in rows if r["config"] in ride.LAW_LABELS), key=lambda r: r["rms_a_w"])
+    assert head[0]["best"] == best["config"] == "skyhook"
+    overall = min((r for r in rows if r["config"] != "passive"), key=lambda r: r["rms_a_w"])
+    assert head[0]["best_overall"] == overall["config"]
     base = next(r for r in rows if r["config"] == "passive")
     assert head[0]["d_rms_a_w_pct"] == pytest.approx(100 * (best["rms_a_w"] / base["rms_a_w"] - 1))
