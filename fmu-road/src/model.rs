@@ -15,8 +15,11 @@ pub struct Road {
     pub spectrum: Spectrum,
     /// Seed of the random phases (the FMU's Integer `seed`, `>= 0`).
     pub seed: i32,
-    /// The random profile's harmonics, generated from `spectrum` and `seed` at initialization.
-    pub harmonics: Harmonics,
+    /// The random profile's harmonics: a pure function of `spectrum` and `seed`, so not part
+    /// of the FMU state's bytes (they would be 48 KiB for 2048 harmonics); regenerated when
+    /// missing or stale ([`Road::harmonics`]).
+    #[serde(skip)]
+    pub cache: HarmonicsCache,
     /// Current time (set by the step, `fmi2SetTime` and initialization).
     pub time: f64,
     /// `z_r` and its derivatives at [`Road::time`] (recomputed whenever the time changes: the
@@ -28,9 +31,37 @@ pub struct Road {
     pub level: Option<f64>,
 }
 
+/// The harmonics and the `(spectrum, seed)` they were generated for. Equality ignores the
+/// cache (two roads with the same parameters are equal whether or not it is filled).
+#[derive(Clone, Debug, Default)]
+pub struct HarmonicsCache {
+    pub harmonics: Harmonics,
+    pub key: Option<(Spectrum, i32)>,
+}
+
+impl PartialEq for HarmonicsCache {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
+}
+
 impl Road {
+    /// The harmonics of the current `spectrum` and `seed`, generated on first use.
+    pub fn harmonics(&mut self) -> &Harmonics {
+        let key = (self.spectrum, self.seed);
+        if self.cache.key != Some(key) {
+            self.cache.harmonics = self.spectrum.harmonics(self.seed.max(0) as u64);
+            self.cache.key = Some(key);
+        }
+        &self.cache.harmonics
+    }
+    /// The profile at `t`.
+    pub fn sample_at(&mut self, t: f64) -> Sample {
+        let profile = self.profile;
+        profile.sample(self.harmonics(), t)
+    }
     fn refresh(&mut self) {
-        self.sample = self.profile.sample(&self.harmonics, self.time);
+        self.sample = self.sample_at(self.time);
     }
     pub fn z_r(&self) -> f64 {
         match self.level {
@@ -58,7 +89,7 @@ impl Model for Road {
             profile: Profile { kind: Kind::Iso8608, height: 0.0, start: 0.0, width: 1.0, frequency: 1.0, speed: 0.0, x_start: 0.0 },
             spectrum: Spectrum { class: 1, waviness: 2.0, n_min: 0.011, n_max: 2.83, harmonics: 0 },
             seed: 0,
-            harmonics: Harmonics::default(),
+            cache: HarmonicsCache::default(),
             time: 0.0,
             sample: Sample::default(),
             level: None,
@@ -75,19 +106,21 @@ impl Model for Road {
     /// Generates the harmonics (every parameter set before initialization ends calls this
     /// again, so the last values count).
     fn initialize(&mut self, t: f64) {
-        self.harmonics = self.spectrum.harmonics(self.seed.max(0) as u64);
         self.time = t;
         self.level = None;
         self.refresh();
     }
     /// The road is a function of time: the step moves the time and evaluates the profile at
-    /// the step's end (right-continuous: on an edge, the level after it).
+    /// the step's end (right-continuous: on an edge, the level after it). A road height that
+    /// is not finite fails the step (e.g. an abscissa `x_start + speed*t` whose phases
+    /// `n_i*x` overflow); a non-finite derivative only makes its getter refuse it (the
+    /// runtime never hands out a non-finite value).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
-        let s = self.profile.sample(&self.harmonics, t + h);
-        if !(s.z.is_finite() && s.rate.is_finite() && s.accel.is_finite()) {
+        let s = self.sample_at(t + h);
+        if !s.z.is_finite() {
             return Err(format!(
-                "non-finite road at t = {} (z_r = {}, dz_r = {}, d2z_r/dt2 = {}; speed = {}, bump_height = {})",
-                t + h, s.z, s.rate, s.accel, self.profile.speed, self.profile.height
+                "non-finite road height z_r = {} at t = {} (x = {}: speed = {}, x_start = {}; bump_height = {})",
+                s.z, t + h, self.profile.x(t + h), self.profile.speed, self.profile.x_start, self.profile.height
             ));
         }
         self.time = t + h;
@@ -139,7 +172,7 @@ mod tests {
         m.initialize(0.0);
         assert_eq!(m.profile.kind, Kind::Iso8608);
         assert_eq!((m.spectrum.class, m.spectrum.waviness, m.spectrum.n_min, m.spectrum.n_max, m.spectrum.harmonics), (3, 2.0, 0.011, 2.83, 2048));
-        assert_eq!(m.harmonics.n.len(), 2048);
+        assert_eq!(m.harmonics().n.len(), 2048);
     }
 
     #[test]
@@ -160,7 +193,7 @@ mod tests {
         b.do_step(0.0, 0.5).unwrap();
         b.do_step(0.5, 0.5).unwrap();
         assert!((a.time - 1.0).abs() < 1e-12);
-        let c = a.profile.sample(&a.harmonics, a.time);
+        let c = a.sample_at(a.time);
         assert_eq!(a.sample, c);
         assert!((a.z_r() - b.z_r()).abs() < 1e-12, "{} vs {}", a.z_r(), b.z_r());
     }
@@ -174,8 +207,7 @@ mod tests {
             m.initialize(0.0);
             m.set_time(0.73);
             let d = 1e-6;
-            let at = |t: f64| m.profile.sample(&m.harmonics, t);
-            let (lo, hi) = (at(0.73 - d), at(0.73 + d));
+            let (lo, hi) = (m.sample_at(0.73 - d), m.sample_at(0.73 + d));
             let vr = fmi2_export::structure_check::value_reference::<Road>;
             let (dz, ddz) = (m.output_derivative(vr("z_r"), 1).unwrap(), m.output_derivative(vr("dz_r"), 1).unwrap());
             assert!(((hi.z - lo.z) / (2.0 * d) - dz).abs() <= 1e-6 * dz.abs().max(1e-3), "{kind:?}");
@@ -200,10 +232,26 @@ mod tests {
     #[test]
     fn a_non_finite_step_is_an_error_not_a_panic() {
         let mut m = model_with_start_values::<Road>();
-        m.profile.speed = 1e300;
+        m.profile.x_start = 1e308;
         m.initialize(0.0);
         let err = m.do_step(0.0, 1.0).unwrap_err();
-        assert!(err.contains("speed"), "{err}");
+        assert!(err.contains("x_start = 1"), "{err}");
+    }
+
+    /// The FMU state carries no harmonics; a restored copy regenerates them and continues with
+    /// the same bits.
+    #[test]
+    fn a_restored_state_is_small_and_continues_bit_for_bit() {
+        let mut m = model_with_start_values::<Road>();
+        m.initialize(0.0);
+        m.do_step(0.0, 0.25).unwrap();
+        let bytes = bincode::serialize(&m).unwrap();
+        assert!(bytes.len() < 1024, "{} bytes", bytes.len());
+        let mut r: Road = bincode::deserialize(&bytes).unwrap();
+        assert!(r.cache.key.is_none());
+        m.do_step(0.25, 0.25).unwrap();
+        r.do_step(0.25, 0.25).unwrap();
+        assert_eq!(m.sample.z.to_bits(), r.sample.z.to_bits());
     }
 
     #[test]

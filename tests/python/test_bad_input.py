@@ -32,7 +32,7 @@ def _shipped(model):
 
 def _first_real_input(path) -> str:
     md = cosim.model_description(path)
-    return next(v.name for v in md.modelVariables if v.causality == "input" and v.type == "Real")
+    return next((v.name for v in md.modelVariables if v.causality == "input" and v.type == "Real"), None)
 
 
 def _fails(call):
@@ -113,6 +113,15 @@ def test_nan_input_rejected(which):
     path = _shipped(which)
     name = _first_real_input(path)
     log = cosim.LogRecorder()
+    if name is None:
+        # no Real input (the road): a NaN parameter before initialization instead
+        name = next(v.name for v in cosim.model_description(path).modelVariables
+                    if v.causality == "parameter" and v.type == "Real")
+        with cosim.FmuSlave(path, logger=log, initialize=False) as s:
+            exc = _fails(lambda: s.set_values({name: math.nan}))
+            assert exc.status == FMI2_ERROR, exc
+            _check_log(log, exc.function, rf"\b{name}\b", r"\bnan\b")
+        return
     with cosim.FmuSlave(path, logger=log) as s:
         s.do_step(0.0, 1e-3)
 
@@ -157,6 +166,11 @@ NON_FINITE = [
     ("passive_damper", {}, {"v_rel": 1e308}, "F", ()),
     # v_rel = 1e308: F = c1*y' + k1*(x_rel - x0), y' ~ c0*v_rel/(c0 + c1), overflows
     ("bouc_wen_damper", {}, {"v_rel": 1e308}, "F", ()),
+    # v_b = 1e306 with v_rel > 0: the skyhook request c_sky*v_b overflows (and u, its map)
+    ("semi_active_controller", {}, {"v_b": 1e306, "v_rel": 1.0}, "F_desired", ("u",)),
+    # a 1e308 m cosine bump 10 ms wide: z_r stays finite, its slope dz_r overflows
+    ("road", {"kind": 4, "bump_height": 1e308, "bump_start": 0.0, "bump_width": 0.01}, {},
+     "dz_r", ()),
 ]
 
 

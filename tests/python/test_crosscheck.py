@@ -4,7 +4,8 @@ layout and file rules of the FMI Cross-Check rules, and a rerun of every FMU fro
 
 Layout: ``fmus/2.0/cs/linux64/<Tool_ID>/<Tool_Version>/<Model>/`` with ``<Model>.fmu``
 (byte-identical to ``dist/<Model>.fmu``), ``<Model>_ref.csv``, ``<Model>_ref.opt``
-(StartTime, StopTime, StepSize, RelTol) and ``<Model>_in.csv`` (exactly the FMU's inputs);
+(StartTime, StopTime, StepSize, RelTol) and ``<Model>_in.csv`` (exactly the FMU's inputs; none
+for an FMU without inputs);
 fmpy's own validator of exported cross-check FMUs reports no problem.
 
 Rerun: ``fmpy.simulate_fmu`` with StartTime/StopTime, communication step = StepSize, RelTol,
@@ -79,8 +80,12 @@ def test_layout_and_fmpy_validation(model_dir):
     assert md.coSimulation.modelIdentifier == model
     assert fmu.read_bytes() == (cosim.DIST / f"{model}.fmu").read_bytes(), \
         f"{fmu} is not the shipped dist/{model}.fmu: run ./scripts/build"
-    for name in (f"{model}_ref.csv", f"{model}_ref.opt", f"{model}_in.csv", "README.md"):
+    # the rules: _in.csv exactly when the FMU has inputs (the road has none)
+    has_inputs = any(v.causality == "input" for v in md.modelVariables)
+    for name in (f"{model}_ref.csv", f"{model}_ref.opt", "README.md"):
         assert (model_dir / name).is_file(), f"{model_dir}: no {name}"
+    assert (model_dir / f"{model}_in.csv").is_file() == has_inputs, \
+        f"{model_dir}: _in.csv {'missing' if has_inputs else 'present without inputs'}"
     assert validate_test_fmu(str(model_dir)) == []
 
 
@@ -117,7 +122,8 @@ def test_rerun_from_the_files_reproduces_the_reference(model_dir, report):
     result = simulate_fmu(
         str(model_dir / f"{model}.fmu"), start_time=opts["StartTime"],
         stop_time=opts["StopTime"], output_interval=opts["StepSize"],
-        relative_tolerance=opts["RelTol"], input=read_csv(str(model_dir / f"{model}_in.csv")),
+        relative_tolerance=opts["RelTol"],
+        input=read_csv(str(in_csv)) if (in_csv := model_dir / f"{model}_in.csv").is_file() else None,
         output=outputs, fmi_type="CoSimulation")
 
     problem = validate_result(result, ref, opts["StartTime"], opts["StopTime"])

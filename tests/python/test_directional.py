@@ -223,6 +223,19 @@ POINTS = {
             (-0.01, 0.005, 0.7, {"y": 0.005, "z": -0.001, "u_f": 0.7, "E_dissipated": 1.0}),
         ]
     ],
+    # every law and both force maps, inside the pieces of the law (away from the passivity
+    # switches and the saturation, where the partials are one-sided)
+    "semi_active_controller": [
+        Point(f"law={law} map={m} {x}", {"law": law, "force_map": m}, {}, {}, x)
+        for law in (1, 2, 3, 4) for m in (0, 1)
+        for x in ({"v_b": 0.12, "v_w": -0.05, "v_rel": 0.17, "w": 0.9},
+                  {"v_b": -0.2, "v_w": 0.1, "v_rel": -0.3, "w": -0.8},
+                  {"v_b": 0.05, "v_w": -0.3, "v_rel": 0.35, "w": 0.7},
+                  {"v_b": 0.02, "v_w": 0.01, "v_rel": 0.01, "w": 0.5})
+    ],
+    # no inputs and no continuous states: nothing to differentiate with respect to
+    # (providesDirectionalDerivative = false, checked below)
+    "road": [],
 }
 
 
@@ -235,6 +248,13 @@ def test_every_fmu_has_points():
 def test_jacobian_matches_finite_differences(fmu, me):
     if not fmu.path.is_file():
         pytest.fail(f"{fmu.path} is missing: run ./scripts/build", pytrace=False)
+    if not POINTS[fmu.model]:
+        md = cosim.model_description(fmu.path)
+        assert not md.coSimulation.providesDirectionalDerivative
+        assert not md.modelExchange.providesDirectionalDerivative
+        assert not [v for v in md.modelVariables if v.causality == "input"]
+        assert not md.derivatives, f"{fmu.model}: no points, so no knowns may exist"
+        return
     for p in POINTS[fmu.model]:
         inst = _Fmu(fmu.path, me, p.integers, {**p.params, **({} if me else p.cs_params)})
         try:

@@ -200,6 +200,26 @@ fn points(fmu: &str) -> (Vec<CsPoint>, Vec<MePoint>) {
                 pts.map(|(v, x, u, s)| me(vec![], vec![], 0.0, vec![("y", s[0]), ("z", s[1]), ("u_f", s[2]), ("E_dissipated", s[3])], vec![("v_rel", v), ("x_rel", x), ("u", u)])).into(),
             )
         }
+        // every law and both force maps, inside the pieces of the law (away from the
+        // passivity switches and the saturation)
+        "semi_active_controller" => {
+            let xs = [(0.12, -0.05, 0.17, 0.9), (-0.2, 0.1, -0.3, -0.8), (0.05, -0.3, 0.35, 0.7), (0.02, 0.01, 0.01, 0.5)];
+            let mut cs_points = Vec::new();
+            let mut me_points = Vec::new();
+            for law in 1..=4 {
+                for map in 0..=1 {
+                    for (v_b, v_w, v_rel, w) in xs {
+                        let inputs = vec![("v_b", v_b), ("v_w", v_w), ("v_rel", v_rel), ("w", w)];
+                        cs_points.push(cs(vec![("law", law), ("force_map", map)], vec![], inputs.clone(), 1e-2, 1, inputs.clone()));
+                        me_points.push(me(vec![("law", law), ("force_map", map)], vec![], 0.0, vec![], inputs));
+                    }
+                }
+            }
+            (cs_points, me_points)
+        }
+        // no inputs and no states: no known to differentiate by (providesDirectionalDerivative
+        // = false; bad_arguments_are_rejected_with_a_message checks the refusal)
+        "road" => (vec![], vec![]),
         _ => panic!("tests/rust/directional.rs has no operating points for `{fmu}`: add an arm to points()"),
     }
 }
@@ -269,13 +289,23 @@ fn bad_arguments_are_rejected_with_a_message() {
         let i = Inst::new(fmu, "dd-bad");
         let a = i.api();
         let vars = vr::variables(name);
-        let input = vars.iter().find(|v| v.causality == "input").unwrap();
         let output = vars.iter().find(|v| v.causality == "output").unwrap();
         let param = vars.iter().find(|v| v.causality == "parameter" && v.base_type == "Real").unwrap();
+        let fname = "fmi2GetDirectionalDerivative";
+        let Some(input) = vars.iter().find(|v| v.causality == "input") else {
+            // no input and no state (the road): nothing to differentiate by, the FMU declares
+            // providesDirectionalDerivative = false and refuses a real request
+            assert!(state_names(name).is_empty(), "{name}: states but no inputs");
+            i.init(0.0, None);
+            let mut out = [SENTINEL];
+            let s = unsafe { (a.fmi2GetDirectionalDerivative)(i.c, [output.value_reference].as_ptr(), 1, [param.value_reference].as_ptr(), 1, [1.0].as_ptr(), out.as_mut_ptr()) };
+            i.log.expect_error(s, "not provided", &[fname, "providesDirectionalDerivative = false"]);
+            assert_eq!(out, [SENTINEL]);
+            continue;
+        };
         let int_param = vars.iter().find(|v| v.base_type == "Integer");
-        let state = state_names(name).into_iter().next().expect("a continuous state");
-        let state = state.as_str();
-        let state_vr = vr::vr(name, state);
+        // a continuous state, where the FMU has one (the controller has none)
+        let state = state_names(name).into_iter().next();
         let n = vars.len() as u32;
         let call = |u: &[u32], k: &[u32], seed: &[f64]| {
             let mut out = vec![SENTINEL; u.len()];
@@ -283,7 +313,6 @@ fn bad_arguments_are_rejected_with_a_message() {
             assert!(out.iter().all(|&x| x == SENTINEL), "{name}: written on error: {out:?}");
             s
         };
-        let fname = "fmi2GetDirectionalDerivative";
         // before initialization: not allowed in Instantiated
         let s = call(&[output.value_reference], &[input.value_reference], &[1.0]);
         i.log.expect_error(s, "Instantiated", &[fname, "Instantiated"]);
@@ -304,8 +333,10 @@ fn bad_arguments_are_rejected_with_a_message() {
         }
         let s = call(&[output.value_reference], &[output.value_reference], &[1.0]);
         i.log.expect_error(s, "output as known", &[fname, &format!("`{}`", output.name)]);
-        let s = call(&[output.value_reference], &[state_vr], &[1.0]);
-        i.log.expect_error(s, "state as known in CS", &[fname, &format!("`{state}`"), "Co-Simulation", "continuous state"]);
+        if let Some(state) = state.as_deref() {
+            let s = call(&[output.value_reference], &[vr::vr(name, state)], &[1.0]);
+            i.log.expect_error(s, "state as known in CS", &[fname, &format!("`{state}`"), "Co-Simulation", "continuous state"]);
+        }
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             let s = call(&[output.value_reference], &[input.value_reference], &[bad]);
             i.log.expect_error(s, "non-finite seed", &[fname, "dvKnown[0]", &format!("{bad}"), &format!("`{}`", input.name)]);

@@ -478,8 +478,13 @@ fn every_bad_input_is_answered_as_documented() {
                 (s.lib.api.fmi2GetString)(s.c, &bad, 1, &mut y)
             });
         }
-        let real_vr = inputs[0].1;
-        t.call(l, &format!("Real `{}` read as Integer", inputs[0].0), "fmi2GetInteger", Phase::StepComplete, Expect::Rejected, |s| unsafe {
+        // a Real variable the next calls misuse: the first input, or for an FMU without
+        // inputs (the road) the first Real output
+        let (real_name, real_vr) = inputs.first().cloned().unwrap_or_else(|| {
+            let v = integration_tests::vr::variables(name).iter().find(|v| v.causality == "output" && v.base_type == "Real").expect("a Real output");
+            (v.name.clone(), v.value_reference)
+        });
+        t.call(l, &format!("Real `{real_name}` read as Integer"), "fmi2GetInteger", Phase::StepComplete, Expect::Rejected, |s| unsafe {
             let mut y = 0;
             (s.lib.api.fmi2GetInteger)(s.c, &real_vr, 1, &mut y)
         });
@@ -558,7 +563,7 @@ fn every_bad_input_is_answered_as_documented() {
             (s.lib.api.fmi2SetDebugLogging)(s.c, 1, 2, null())
         });
         for (what, order, x) in [("derivative order 0", 0, 1.0), ("derivative order 2", 2, 1.0), ("derivative value NaN", 1, f64::NAN)] {
-            t.call(l, &format!("{what} of input `{}`", inputs[0].0), "fmi2SetRealInputDerivatives", Phase::StepComplete, Expect::Rejected, move |s| unsafe {
+            t.call(l, &format!("{what} of `{real_name}`"), "fmi2SetRealInputDerivatives", Phase::StepComplete, Expect::Rejected, move |s| unsafe {
                 (s.lib.api.fmi2SetRealInputDerivatives)(s.c, &real_vr, 1, &order, &x)
             });
         }

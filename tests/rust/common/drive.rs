@@ -97,8 +97,8 @@ static TABLE: &[Drive] = &[
         inputs: &[],
         signal: |_| vec![],
         parameter: "speed",
-        // the road's second derivative speed^2 * curvature overflows
-        overflow_parameters: &[("speed", 1e300)],
+        // the phases 2 pi n_i x of the random profile overflow: z_r is not finite
+        overflow_parameters: &[("x_start", 1e308)],
         overflow_inputs: &[],
     },
 ];
