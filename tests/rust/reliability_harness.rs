@@ -2247,16 +2247,23 @@ impl<'a> Harness<'a> {
     fn directional(&mut self, s: usize, nu: u8, nz: u8, null: bool) -> R<()> {
         // The first Real input of the FMU: never an unknown, always a valid known (in
         // Co-Simulation and Model Exchange).
-        let input = self.ctx.inputs.first().expect("every FMU has a Real input").0;
-        let u = vec![input; nu as usize];
-        let z = vec![input; nz as usize];
+        // An FMU without a Real input (the road): its first Real output, a valid unknown and
+        // never a known.
+        let (var, want) = match self.ctx.inputs.first() {
+            // Any unknown (here an input), or a NULL array with a nonzero length, is rejected;
+            // only knowns alone pass.
+            Some(&(input, _)) => (input, if nu > 0 || (null && nz > 0) { Want::Reject } else { Want::Ok }),
+            None => {
+                let output = self.ctx.vars.iter().position(|v| v.base == Base::Real && v.causality == "output").expect("a Real output") as u32;
+                (output, if nz > 0 || (null && nu > 0) { Want::Reject } else { Want::Ok })
+            }
+        };
+        let u = vec![var; nu as usize];
+        let z = vec![var; nz as usize];
         let dv = vec![1.0; nz as usize];
         let mut dz = vec![f64::from_bits(SENTINEL); nu as usize];
         let api = self.api();
         let (up, zp) = if null { (std::ptr::null(), std::ptr::null()) } else { (u.as_ptr(), z.as_ptr()) };
-        // Any unknown (here an input), or a NULL array with a nonzero length, is rejected;
-        // only knowns alone pass.
-        let want = if nu > 0 || (null && nz > 0) { Want::Reject } else { Want::Ok };
         let out = self.checked(s, "fmi2GetDirectionalDerivative", want, true, |c| unsafe {
             (api.fmi2GetDirectionalDerivative)(c, up, nu as usize, zp, nz as usize, dv.as_ptr(), dz.as_mut_ptr())
         })?;
