@@ -108,6 +108,13 @@ SCENARIOS: dict[str, Scenario] = {
         "v_rel": _sine(0.3, 10),
         "x_rel": lambda t: 0.3 / (2 * math.pi * 10) * (1 - math.cos(2 * math.pi * 10 * t)),
         "u": _step(0.02, 1.0)}),
+    # every law's switches: body 3 Hz, wheel 11 Hz, w a 5 Hz sine (libm-free algebra)
+    "semi_active_controller": Scenario(2e-3, {
+        "v_b": _sine(0.2, 3), "v_w": _sine(0.3, 11),
+        "v_rel": lambda t: 0.2 * math.sin(2 * math.pi * 3 * t) - 0.3 * math.sin(2 * math.pi * 11 * t),
+        "w": _sine(0.9, 5)}, {"law": 4}),
+    # the ISO 8608 profile (libm sincos and pow of 2048 harmonics): linux64 and win64 bit for bit
+    "road": Scenario(1e-2, {}, {"iso_class": 4, "speed": 30.0, "seed": 9}),
 }
 
 
@@ -137,6 +144,7 @@ REMOTE = textwrap.dedent("""
     from fmpy import simulate_fmu
     fmu, sig, out, h, stop = sys.argv[1], np.load(sys.argv[2]), sys.argv[3], float(sys.argv[4]), float(sys.argv[5])
     names, start = sys.argv[6].split(","), json.loads(sys.argv[7])
+    sig = sig if len(sig.dtype.names) > 1 else None  # an FMU without inputs (the road)
     r = simulate_fmu(fmu, remote_platform="win64", fmi_type="CoSimulation", stop_time=stop,
                      output_interval=h, input=sig, output=names, start_values=start)
     np.save(out, r)
@@ -154,7 +162,8 @@ def test_remoting_gives_the_linux64_outputs_bit_for_bit(wine_ready, name, tmp_pa
     sig, outputs, h, start = scenario(name)
     stop = STEPS * h
     linux = simulate_fmu(str(FMUS[name]), fmi_type="CoSimulation", stop_time=stop,
-                         output_interval=h, input=sig, output=outputs, start_values=start)
+                         output_interval=h, input=sig if len(sig.dtype.names) > 1 else None,
+                         output=outputs, start_values=start)
     copy = win64_only_copy(FMUS[name], tmp_path / f"{name}.fmu")
     np.save(tmp_path / "sig.npy", sig)
     try:
