@@ -7,6 +7,7 @@ use crate::variables::{INFO, VARIABLES};
 use fmi2_export::Model;
 use model_description::{ModelInfo, Variable};
 use serde::{Deserialize, Serialize};
+use std::cell::{Cell, RefCell};
 
 /// Everything the road FMU knows. Field values come from the variable table's start values.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -19,12 +20,14 @@ pub struct Road {
     /// of the FMU state's bytes (they would be 48 KiB for 2048 harmonics); regenerated when
     /// missing or stale ([`Road::harmonics`]).
     #[serde(skip)]
-    pub cache: HarmonicsCache,
+    pub cache: RefCell<HarmonicsCache>,
     /// Current time (set by the step, `fmi2SetTime` and initialization).
     pub time: f64,
-    /// `z_r` and its derivatives at [`Road::time`] (recomputed whenever the time changes: the
-    /// getters only read it).
-    pub sample: Sample,
+    /// `z_r` and its derivatives at [`Road::time`], evaluated when an output is first read
+    /// after the time changed (a step or `fmi2SetTime` that nobody reads costs nothing); a
+    /// pure function of the parameters and the time, so not part of the state's bytes.
+    #[serde(skip)]
+    pub sample: SampleCache,
     /// Model Exchange: the level of a square bump or step, updated only at its edges (time
     /// events), so an integrator step ending on an edge sees the level before it. `None`
     /// (Co-Simulation, and before the first event): the profile at [`Road::time`].
@@ -45,32 +48,56 @@ impl PartialEq for HarmonicsCache {
     }
 }
 
+/// The cached sample (equality ignores it, like [`HarmonicsCache`]).
+#[derive(Clone, Debug, Default)]
+pub struct SampleCache(pub Cell<Option<Sample>>);
+
+impl PartialEq for SampleCache {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
+}
+
 impl Road {
-    /// The harmonics of the current `spectrum` and `seed`, generated on first use.
-    pub fn harmonics(&mut self) -> &Harmonics {
+    /// The harmonics of the current `spectrum` and `seed`, generated on first use, and what
+    /// `f` makes of them.
+    fn with_harmonics<T>(&self, f: impl FnOnce(&Harmonics) -> T) -> T {
         let key = (self.spectrum, self.seed);
-        if self.cache.key != Some(key) {
-            self.cache.harmonics = self.spectrum.harmonics(self.seed.max(0) as u64);
-            self.cache.key = Some(key);
+        let mut c = self.cache.borrow_mut();
+        if c.key != Some(key) {
+            c.harmonics = self.spectrum.harmonics(self.seed.max(0) as u64);
+            c.key = Some(key);
         }
-        &self.cache.harmonics
+        f(&c.harmonics)
+    }
+    /// Number of harmonics of the current profile.
+    pub fn harmonics_len(&self) -> usize {
+        self.with_harmonics(|h| h.n.len())
     }
     /// The profile at `t`.
-    pub fn sample_at(&mut self, t: f64) -> Sample {
-        let profile = self.profile;
-        profile.sample(self.harmonics(), t)
+    pub fn eval(&self, t: f64) -> Sample {
+        self.with_harmonics(|h| self.profile.sample(h, t))
+    }
+    /// The profile at the current time (cached until the time changes).
+    pub fn current(&self) -> Sample {
+        if let Some(s) = self.sample.0.get() {
+            return s;
+        }
+        let s = self.eval(self.time);
+        self.sample.0.set(Some(s));
+        s
     }
     fn refresh(&mut self) {
-        self.sample = self.sample_at(self.time);
+        self.sample.0.set(None);
     }
     pub fn z_r(&self) -> f64 {
         match self.level {
             Some(level) if self.profile.is_piecewise_constant() => level,
-            _ => self.sample.z,
+            _ => self.current().z,
         }
     }
     pub fn rate(&self) -> f64 {
-        self.sample.rate
+        self.current().rate
     }
     pub fn distance(&self) -> f64 {
         self.profile.x(self.time)
@@ -89,17 +116,21 @@ impl Model for Road {
             profile: Profile { kind: Kind::Iso8608, height: 0.0, start: 0.0, width: 1.0, frequency: 1.0, speed: 0.0, x_start: 0.0 },
             spectrum: Spectrum { class: 1, waviness: 2.0, n_min: 0.011, n_max: 2.83, harmonics: 0 },
             seed: 0,
-            cache: HarmonicsCache::default(),
+            cache: RefCell::new(HarmonicsCache::default()),
             time: 0.0,
-            sample: Sample::default(),
+            sample: SampleCache::default(),
             level: None,
         }
     }
-    /// The band must be `0 < n_min < n_max` (the ranges check each end alone).
+    /// The band must be `0 < n_min < n_max` (the ranges check each end alone), and the
+    /// harmonics' amplitudes finite (an extreme `waviness` overflows `(n/n0)^-w`).
     fn validate(&self) -> Result<(), String> {
         let s = &self.spectrum;
         if !(s.n_min < s.n_max) {
             return Err(format!("n_min = {} must be below n_max = {} (the spatial band of the random profile)", s.n_min, s.n_max));
+        }
+        if self.profile.kind == Kind::Iso8608 && !self.with_harmonics(|h| h.amplitude.iter().all(|a| a.is_finite())) {
+            return Err(format!("waviness = {} makes the amplitudes of the harmonics overflow (band {} to {} cycles/m)", s.waviness, s.n_min, s.n_max));
         }
         Ok(())
     }
@@ -110,21 +141,26 @@ impl Model for Road {
         self.level = None;
         self.refresh();
     }
-    /// The road is a function of time: the step moves the time and evaluates the profile at
-    /// the step's end (right-continuous: on an edge, the level after it). A road height that
-    /// is not finite fails the step (e.g. an abscissa `x_start + speed*t` whose phases
-    /// `n_i*x` overflow); a non-finite derivative only makes its getter refuse it (the
-    /// runtime never hands out a non-finite value).
+    /// The road is a function of time: the step moves the time; the profile is evaluated at
+    /// the step's end when an output is read (right-continuous: on an edge, the level after
+    /// it). A road height that cannot be finite fails the step: for the random profile an
+    /// abscissa `x_start + speed*t` whose phases `n_i*x` overflow (the amplitudes are finite,
+    /// [`Model::validate`]), for the other kinds a non-finite height. A non-finite derivative
+    /// only makes its getter refuse it (the runtime never hands out a non-finite value).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
-        let s = self.sample_at(t + h);
-        if !s.z.is_finite() {
+        let x = self.profile.x(t + h);
+        let finite = match self.profile.kind {
+            Kind::Iso8608 => (self.spectrum.n_max * x).is_finite() && (self.spectrum.n_min * x).is_finite(),
+            _ => self.eval(t + h).z.is_finite(),
+        };
+        if !finite {
             return Err(format!(
-                "non-finite road height z_r = {} at t = {} (x = {}: speed = {}, x_start = {}; bump_height = {})",
-                s.z, t + h, self.profile.x(t + h), self.profile.speed, self.profile.x_start, self.profile.height
+                "non-finite road height at t = {} (x = {x}: speed = {}, x_start = {}; bump_height = {})",
+                t + h, self.profile.speed, self.profile.x_start, self.profile.height
             ));
         }
         self.time = t + h;
-        self.sample = s;
+        self.refresh();
         self.level = None;
         Ok(())
     }
@@ -133,8 +169,8 @@ impl Model for Road {
     /// the held level of a bump or step).
     fn output_derivative(&self, vr: u32, _order: i32) -> Result<f64, String> {
         Ok(match VARIABLES.get(vr as usize).map(|v| v.name) {
-            Some("z_r") => self.sample.rate,
-            Some("dz_r") => self.sample.accel,
+            Some("z_r") => self.current().rate,
+            Some("dz_r") => self.current().accel,
             Some("distance") => self.profile.speed,
             _ => return Err(format!("value reference {vr} is not an output of road")),
         })
@@ -154,7 +190,7 @@ impl Model for Road {
     fn update_discrete_states(&mut self, t: f64) -> Option<f64> {
         self.time = t;
         self.refresh();
-        self.level = self.profile.is_piecewise_constant().then_some(self.sample.z);
+        self.level = self.profile.is_piecewise_constant().then_some(self.current().z);
         self.profile.next_jump(t)
     }
 }
@@ -172,7 +208,7 @@ mod tests {
         m.initialize(0.0);
         assert_eq!(m.profile.kind, Kind::Iso8608);
         assert_eq!((m.spectrum.class, m.spectrum.waviness, m.spectrum.n_min, m.spectrum.n_max, m.spectrum.harmonics), (3, 2.0, 0.011, 2.83, 2048));
-        assert_eq!(m.harmonics().n.len(), 2048);
+        assert_eq!(m.harmonics_len(), 2048);
     }
 
     #[test]
@@ -193,8 +229,7 @@ mod tests {
         b.do_step(0.0, 0.5).unwrap();
         b.do_step(0.5, 0.5).unwrap();
         assert!((a.time - 1.0).abs() < 1e-12);
-        let c = a.sample_at(a.time);
-        assert_eq!(a.sample, c);
+        assert_eq!(a.current(), a.eval(a.time));
         assert!((a.z_r() - b.z_r()).abs() < 1e-12, "{} vs {}", a.z_r(), b.z_r());
     }
 
@@ -207,7 +242,7 @@ mod tests {
             m.initialize(0.0);
             m.set_time(0.73);
             let d = 1e-6;
-            let (lo, hi) = (m.sample_at(0.73 - d), m.sample_at(0.73 + d));
+            let (lo, hi) = (m.eval(0.73 - d), m.eval(0.73 + d));
             let vr = fmi2_export::structure_check::value_reference::<Road>;
             let (dz, ddz) = (m.output_derivative(vr("z_r"), 1).unwrap(), m.output_derivative(vr("dz_r"), 1).unwrap());
             assert!(((hi.z - lo.z) / (2.0 * d) - dz).abs() <= 1e-6 * dz.abs().max(1e-3), "{kind:?}");
@@ -248,10 +283,17 @@ mod tests {
         let bytes = bincode::serialize(&m).unwrap();
         assert!(bytes.len() < 1024, "{} bytes", bytes.len());
         let mut r: Road = bincode::deserialize(&bytes).unwrap();
-        assert!(r.cache.key.is_none());
+        assert!(r.cache.borrow().key.is_none());
         m.do_step(0.25, 0.25).unwrap();
         r.do_step(0.25, 0.25).unwrap();
-        assert_eq!(m.sample.z.to_bits(), r.sample.z.to_bits());
+        assert_eq!(m.current().z.to_bits(), r.current().z.to_bits());
+    }
+
+    #[test]
+    fn an_extreme_waviness_is_rejected() {
+        let mut m = model_with_start_values::<Road>();
+        m.spectrum.waviness = 1000.0;
+        assert!(m.validate().unwrap_err().contains("waviness = 1000"));
     }
 
     #[test]

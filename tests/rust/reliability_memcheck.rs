@@ -185,14 +185,15 @@ fn fmu_state_loops() {
     let n: usize = env_or::<usize>("RELIABILITY_LOOPS", 10_000).div_ceil(3);
     for name in names() {
         let l = lib(name);
-        let input = integration_tests::vr::first_real_input(name);
+        // the inputs the loop varies (none for the road)
+        let input: Vec<u32> = integration_tests::vr::variables(name).iter().filter(|v| v.causality == "input" && v.base_type == "Real").map(|v| v.value_reference).take(1).collect();
         no_growth(&format!("{name}: 3 x FMU-state loops ({n} get/set/free, {n} get-in-place, {} serialize/deserialize)", n / 5), 8 * 1024, || {
             let s = Slave::new(l, "states", false);
             s.init(0.0);
             let mut t = 0.0;
             // get (new) / set / free
             for i in 0..n {
-                s.set(&[input], &[0.1 * (i as f64).sin()]);
+                s.set(&input, &vec![0.1 * (i as f64).sin(); input.len()]);
                 s.ok(s.do_step(t, 1e-3), "step");
                 t += 1e-3;
                 let mut st = s.get_state();
