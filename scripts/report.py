@@ -876,6 +876,20 @@ def exp_ride(ctx: Ctx) -> Section:
         "acceleration and its changes against the passive damper (and the lowest of every "
         "configuration, the constant voltages included):", "",
         ride_headline_table(head), ""]
+    # which law wins where: comfort (W_k) and road holding (tyre load), laws only
+    wins = []
+    for metric, what in (("rms_a_w", "comfort (lowest W_k RMS a_b)"),
+                         ("rms_tyre_rel", "road holding (lowest RMS tyre load)")):
+        best = {}
+        for (_, c), v in itertools.product(ride.CLASSES, ride.SPEEDS):
+            cand = [r for r in rows if r["class"] == c and r["speed_m_s"] == v
+                    and r["config"] in ride.LAW_LABELS]
+            if cand:
+                best.setdefault(min(cand, key=lambda r: r[metric])["config"], []).append(
+                    f"{c} {v:g}")
+        wins.append(f"- {what}: " + "; ".join(f"**{k}** ({', '.join(v)})"
+                                               for k, v in best.items()))
+    lines += ["Which law wins where (among the four control laws):", "", *wins, ""]
     lines += [img(p, p.stem) for p in files]
     lines += ["", "Numbers: `ride_metrics.csv`, `ride_headline.csv`.  What the numbers say "
               "and how they compare with published skyhook MR results: docs/semi-active.md."]
