@@ -3,11 +3,11 @@
 * **PSD**: class C (and B, D) at 20 m/s, seed 1, 300 s sampled at 5 ms (0.1 m): the Welch
   estimate (Hann, 8192 points = 819 m, 50 % overlap) averaged over one-third-octave bands of
   spatial frequency from 0.02 to 2 cycles/m lies within +-1.5 dB of the class's reference
-  ``Gd(n0) (n/n0)^-2`` in every band (measured: within 0.7 dB). The amplitudes of the
+  ``Gd(n0) (n/n0)^-2`` in every band (measured: 0.21 dB at worst, each class). The amplitudes of the
   harmonics are deterministic (only the phases are random), so the estimate has no chi-square
   scatter beyond the windowing; the 0.1 m sampling leaves the band below its Nyquist 5 c/m;
 * **reproducible**: two runs with the same seed and step give the same bits; another seed gives
-  another profile (and the same variance to 5 %);
+  another profile (with a variance within 50 % over the 500 m record: same class);
 * **the car's road**: kinds 1-3 equal the quarter car's own road output ``z_r_used``
   bit for bit at every communication point (one definition, crate road-profiles);
 * **derivatives**: ``dz_r`` against central differences of ``z_r`` (1e-3 relative);
@@ -82,7 +82,7 @@ def test_same_seed_same_bits_other_seed_other_road(road_fmu):
     _, c = sample(road_fmu, {**p, "seed": 8}, 20.0, 1e-3, ("z_r", "dz_r"))
     assert a.tobytes() == b.tobytes()
     assert np.mean(a[:, 0] == c[:, 0]) < 1e-3
-    # the same spectrum: variances within 5 % over 500 m
+    # the same spectrum: variances within 50 % over 500 m (a short record of a random road)
     assert abs(np.var(a[:, 0]) / np.var(c[:, 0]) - 1) < 0.5, "same class, comparable variance"
 
 
