@@ -2,7 +2,7 @@
 
 * ``W_k`` from the filter definition against the weighting factors tabulated in
   ISO 2631-1:1997 (Table 3, vertical, 1-80 Hz one-third-octave centres): within 1 %
-  (measured: 0.4 % at worst); the digital filter (bilinear, 1 kHz) on sines: within 1 % of the
+  (measured: 0.28 % at worst, at 80 Hz); the digital filter (bilinear, 1 kHz) on sines: within 1 % of the
   analog gain from 1 to 16 Hz;
 * RMS, peak and the H1 transmissibility of a known linear system (a first-order low-pass,
   within 3 % below its corner);
