@@ -2,7 +2,8 @@
 
 * ``spec``: the sweep file (TOML or YAML), validated against the system's FMUs, expanded into
   runs (grid x seeded random sample);
-* ``metrics``: the registry of per-run figures (peak, rms, settling time, ...);
+* ``metrics``: the registry of per-run figures (peak, rms, settling time, ...), with
+  ``ride``: the ride study's figures (ISO 2631 W_k weighted RMS, RMS over a reference, mean);
 * ``runner``: one run = one ``fmu-master simulate`` process, its CSV turned into metrics;
 * ``store``: one part file per finished run (resume), the final Parquet;
 * ``engine``: serial, LocalCluster or a scheduler address; progress bar.

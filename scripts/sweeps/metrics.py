@@ -88,3 +88,7 @@ def settling_time(t, cols, column, tolerance=0.02):
         return 0.0
     k = int(outside[-1]) + 1
     return float(t[min(k, len(t) - 1)] - t[0])
+
+
+# the ride study's figures (rms_wk, rms_relative, mean): scripts/sweeps/ride.py
+from . import ride  # noqa: E402,F401  (registers on import)

@@ -298,3 +298,51 @@ def test_the_csv_is_read_exactly(master, tmp_path):
     exact = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
     assert data.shape == exact.shape and data.shape[0] > 1000
     assert np.array_equal(data.view(np.uint64), exact.view(np.uint64))
+
+
+# --- the ride study's figures as sweep metrics ---------------------------------------------------
+
+def test_the_shipped_semi_active_example_is_valid():
+    s = load(ROOT / "studies" / "sweeps" / "semi_active.toml")
+    runs = dict(s.runs())
+    assert s.n_runs == 180 == len(runs)
+    assert {p["ctrl.law"] for p in runs.values()} == {0, 1, 2, 3, 4}
+    assert {p["road.iso_class"] for p in runs.values()} == {2, 3, 4}
+
+
+def test_ride_metrics_of_a_sweep_equal_the_ride_study(tmp_path, master):
+    """Two closed-loop runs (skyhook, groundhook) on a class C road through the sweep, against
+    the ride study's own command line and paper.ride_metrics.run_metrics on the same system:
+    equal to the last bit (same master, same arithmetic; tolerance 0)."""
+    from paper import ride
+
+    raw = {
+        "name": "ride2", "seed": 1,
+        "system": {
+            "fmus": {"car": str(ROOT / "dist/quarter_car.fmu"), "road": str(ROOT / "dist/road.fmu"),
+                     "damper": str(ROOT / "dist/mr_damper.fmu"),
+                     "ctrl": str(ROOT / "dist/semi_active_controller.fmu")},
+            "connections": ["road.z_r -> car.z_r", "car.v_rel -> damper.v_rel", "damper.F -> car.F_d",
+                            "car.v_b -> ctrl.v_b", "car.v_w -> ctrl.v_w", "car.v_rel -> ctrl.v_rel",
+                            "damper.w -> ctrl.w", "ctrl.u -> damper.u"]},
+        "simulation": {"stop": 4.0, "step": 1e-3, "interpolation": "ramp"},
+        "parameters": {"car.road": 0, "road.kind": 5, "road.iso_class": 3, "road.speed": 20.0, "road.seed": 7},
+        "grid": {"ctrl.law": [2, 3]},
+        "metrics": {"a_w": {"kind": "rms_wk", "column": "car.a_b", "warmup": 1.0},
+                    "tyre": {"kind": "rms_relative", "column": "car.F_tyre", "reference": ride.static_load(),
+                             "warmup": 1.0},
+                    "p_coil": {"kind": "mean", "column": "damper.P_coil", "warmup": 1.0}},
+    }
+    s = engine.run(validate(raw, tmp_path / "s.toml"), tmp_path / "o", master=master, serial=True,
+                   progress=False, log=lambda m: None)
+    assert s["executed"] == 2 and s["failed"] == 0
+    got = {r["ctrl.law"]: r for r in pq.read_table(tmp_path / "o" / "results.parquet").to_pylist()}
+    road = {"kind": 5, "iso_class": 3, "speed": 20.0, "seed": 7}
+    for law in (2, 3):
+        cfg = next(c for c in ride.configs() if c.law == law)
+        run = ride.simulate(cfg, road, 4.0, 1e-3)
+        want = ride.metrics(run, ride.static_load(), warmup=1.0)
+        assert got[law]["a_w"] == want["rms_a_w"], (law, got[law]["a_w"], want["rms_a_w"])
+        assert got[law]["tyre"] == want["rms_tyre_rel"], (law, got[law]["tyre"], want["rms_tyre_rel"])
+        assert got[law]["p_coil"] == want["mean_p_coil"], (law, got[law]["p_coil"], want["mean_p_coil"])
+    assert got[2]["a_w"] != got[3]["a_w"]   # the law reached the controller

@@ -1,0 +1,53 @@
+"""The ride study's figures as sweep metrics (registered into :mod:`sweeps.metrics` on import).
+
+The arithmetic is the study's own (:mod:`paper.ride_metrics`, pure numpy), so a sweep and
+``./scripts/run ride`` give the same numbers for the same run. Every metric takes ``warmup``
+[s]: only samples with ``t >= warmup`` count (the W_k filter still runs over the whole record,
+so its transient is gone too). Spec examples::
+
+    a_w_rms   = { kind = "rms_wk", column = "car.a_b", warmup = 3.0 }
+    tyre_rel  = { kind = "rms_relative", column = "car.F_tyre", reference = 3783.4, warmup = 3.0 }
+    p_coil    = { kind = "mean", column = "damper.P_coil", warmup = 3.0 }
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from paper import ride_metrics
+
+from .metrics import register
+
+
+def _after(t, x, warmup):
+    t = np.asarray(t, dtype=float)
+    return np.asarray(x, dtype=float)[t >= float(warmup)]
+
+
+def _sample_rate(t) -> float:
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        raise ValueError("a ride metric needs at least two samples")
+    return 1.0 / float(t[1] - t[0])
+
+
+@register("rms_wk", options=("warmup",))
+def rms_wk(t, cols, column, warmup=0.0):
+    """RMS of the ISO 2631-1 W_k weighted acceleration (column in m/s2) on t >= warmup."""
+    aw = ride_metrics.wk_filter(cols[column], _sample_rate(t))
+    return ride_metrics.rms(_after(t, aw, warmup))
+
+
+@register("rms_relative", options=("reference", "warmup"))
+def rms_relative(t, cols, column, reference=1.0, warmup=0.0):
+    """RMS of the column on t >= warmup divided by ``reference`` (e.g. the dynamic tyre load
+    over the static load (m_b + m_w) g)."""
+    ref = float(reference)
+    if not np.isfinite(ref) or ref == 0.0:
+        raise ValueError(f"rms_relative: reference = {reference!r} must be finite and non-zero")
+    return ride_metrics.rms(_after(t, cols[column], warmup)) / ref
+
+
+@register("mean", options=("warmup",))
+def mean(t, cols, column, warmup=0.0):
+    """mean of the column on t >= warmup (e.g. the coil power)."""
+    return float(np.mean(_after(t, cols[column], warmup)))
