@@ -27,6 +27,7 @@ pub const ICON_ENTRY: &str = "terminalsAndIcons/icon.png";
 pub const MECHANICAL_KIND: &str = "org.mr-damper-fmu.mechanical.translational";
 /// `terminalKind` of the coil terminal.
 pub const COIL_KIND: &str = "org.mr-damper-fmu.coil";
+pub const ROAD_KIND: &str = "org.mr-damper-fmu.road";
 
 /// One terminal found in a table: name, kind, description, `(memberName, variableName)`.
 #[derive(Clone, Debug, PartialEq)]
@@ -48,6 +49,13 @@ const RULES: &[(&str, &str, &str, &[(&str, &[&str])], &[&str])] = &[
         &["v_rel", "F"],
     ),
     ("coil", COIL_KIND, "Coil voltage u of the MR damper", &[("u", &["u"])], &["u"]),
+    (
+        "road",
+        ROAD_KIND,
+        "Road height z_r under the wheel (and its rate dz_r where the FMU has it)",
+        &[("z_r", &["z_r"]), ("dz_r", &["dz_r"])],
+        &["z_r"],
+    ),
 ];
 
 /// The terminals of `vars` by [`RULES`], in rule order.

@@ -100,11 +100,18 @@ def test_same_variables_as_the_fmi2_edition(model):
     assert [(v.name, v.valueReference, v.type, v.unit) for v in time] == [("time", len(md2.modelVariables), "Float64", "s")]
     with zipfile.ZipFile(fmi3_path(model)) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
+    with zipfile.ZipFile(fmi2_path(model)) as z:
+        root2 = ET.fromstring(z.read("modelDescription.xml"))
     for tag in ("CoSimulation", "ModelExchange"):
         el = root.find(tag)
         assert el is not None and el.get("modelIdentifier") == model, tag
-        for flag in ("canGetAndSetFMUState", "canSerializeFMUState", "providesDirectionalDerivatives", "providesAdjointDerivatives"):
+        for flag in ("canGetAndSetFMUState", "canSerializeFMUState"):
             assert el.get(flag) == "true", (tag, flag)
+        # what the FMI 2.0 edition declares (false for an FMU with no inputs and no states,
+        # e.g. the road: nothing to differentiate with respect to); adjoints come with it
+        provides = root2.find(tag).get("providesDirectionalDerivative", "false")
+        for flag in ("providesDirectionalDerivatives", "providesAdjointDerivatives"):
+            assert el.get(flag) == provides, (tag, flag, el.get(flag), provides)
     assert root.find("CoSimulation").get("hasEventMode") == "false"
     # ModelStructure: the same unknowns and dependencies (FMI 2.0 by index, FMI 3.0 by reference)
     def structure(md):
@@ -139,14 +146,22 @@ def test_archive_holds_the_fmi2_libraries_terminals_and_icon(model):
         assert all(v in names for v in members.values()), terminals
     role = FMUS[model].role
     mech = terminals.get("mechanical")
-    assert mech is not None, f"{model}: no mechanical terminal: {terminals}"
-    assert mech["v_rel"] == "v_rel" and mech["F"] in ("F", "F_d")
-    if "x_rel" in names:
-        assert mech["x_rel"] == "x_rel"
-    if role == "damper":
-        assert names["v_rel"].causality == "input" and names[mech["F"]].causality == "output"
-    else:
-        assert names["v_rel"].causality == "output" and names[mech["F"]].causality == "input"
+    # dampers and plants connect mechanically; the controller (coil only) and the road do not
+    assert (mech is not None) == (role in ("damper", "plant")), f"{model} ({role}): {terminals}"
+    if mech is not None:
+        assert mech["v_rel"] == "v_rel" and mech["F"] in ("F", "F_d")
+        if "x_rel" in names:
+            assert mech["x_rel"] == "x_rel"
+        if role == "damper":
+            assert names["v_rel"].causality == "input" and names[mech["F"]].causality == "output"
+        else:
+            assert names["v_rel"].causality == "output" and names[mech["F"]].causality == "input"
+    # the road terminal: the road FMU's output z_r (+ dz_r) and a plant's external road input
+    assert ("road" in terminals) == ("z_r" in names)
+    if "z_r" in names:
+        assert terminals["road"]["z_r"] == "z_r"
+        if role == "road":
+            assert names["z_r"].causality == "output" and terminals["road"].get("dz_r") == "dz_r"
     assert ("coil" in terminals) == ("u" in names)
     if "u" in names:
         assert terminals["coil"] == {"u": "u"}
@@ -314,8 +329,18 @@ def test_bad_values_are_fmi3_errors_naming_function_variable_value(model, tmp_pa
     log = Log()
     fmu, md = _bare(model, tmp_path, log)
     n = len(md.modelVariables)
-    inp = next(v for v in md.modelVariables if v.causality == "input")
-    _expect_error(log, lambda: fmu.setFloat64([inp.valueReference], [float("nan")]), "fmi3SetFloat64", f"`{inp.name}`", "nan")
+    inp = next((v for v in md.modelVariables if v.causality == "input" and v.type == "Float64"), None)
+    if inp is not None:
+        _expect_error(log, lambda: fmu.setFloat64([inp.valueReference], [float("nan")]), "fmi3SetFloat64", f"`{inp.name}`", "nan")
+    else:
+        # an FMU without inputs (the road): NaN into a Float64 parameter before initialization,
+        # and the type checks below on an output
+        log2 = Log()
+        fmu2, _ = _bare(model, tmp_path / "parameter", log2, init=False)
+        par = next(v for v in md.modelVariables if v.causality == "parameter" and v.type == "Float64")
+        _expect_error(log2, lambda: fmu2.setFloat64([par.valueReference], [float("nan")]), "fmi3SetFloat64", f"`{par.name}`", "nan")
+        fmu2.freeInstance()
+        inp = next(v for v in md.modelVariables if v.causality == "output" and v.type == "Float64")
     _expect_error(log, lambda: fmu.setFloat64([n + 5], [1.0]), "fmi3SetFloat64", f"{n + 5}")
     _expect_error(log, lambda: fmu.getFloat64([n + 5]), "fmi3GetFloat64", f"{n + 5}")
     _expect_error(log, lambda: fmu.setFloat64([n - 1], [2.5]), "fmi3SetFloat64", "`time`", "2.5")
