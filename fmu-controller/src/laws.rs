@@ -215,18 +215,8 @@ pub fn command(p: &Parameters, x: &Inputs) -> Command {
 mod tests {
     use super::*;
 
-    pub const P: Parameters = Parameters {
-        law: Law::Skyhook,
-        force_map: ForceMap::InverseDahl,
-        u_const: 0.0,
-        u_max: 2.0,
-        c_sky: 2500.0,
-        c_ground: 1500.0,
-        alpha: 0.5,
-        k_d: 500.0,
-        k_wa: 80.0,
-        k_wb: 80.0,
-    };
+    /// The FMU's defaults (skyhook, inverse of eq. (1), u_max 2 V, the damper's eq. (1) values).
+    pub const P: Parameters = crate::variables::DEFAULT;
 
     fn x(v_b: f64, v_w: f64, w: f64) -> Inputs {
         Inputs { v_b, v_w, v_rel: v_b - v_w, w }

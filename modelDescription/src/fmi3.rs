@@ -28,7 +28,7 @@ use crate::guid::{PLACEHOLDER_GUID, format_uuid, runtime_only_facts};
 use crate::validate::{CheckedTable, check_table, check_text};
 use crate::variables::{Access, Causality, ModelInfo, Variable, value_reference};
 use crate::xml::{
-    Attrs, GENERATION_TOOL, Xml, bool_name, causality_name, initial_name, push_text, real_attr,
+    Attrs, Xml, bool_name, causality_name, initial_name, push_text, real_attr, root_attributes,
     variability_name, write_default_experiment, write_log_categories, write_units,
 };
 
@@ -88,18 +88,7 @@ pub fn render_fmi3_xml<M>(
     }
     let mut xml = Xml { w: Writer::new_with_indent(Vec::new(), b' ', 2) };
     xml.w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
-    let mut root: Attrs = vec![
-        ("fmiVersion", "3.0".to_string()),
-        ("modelName", info.model_name.to_string()),
-        ("instantiationToken", token.to_string()),
-    ];
-    push_text(&mut root, "description", info.description);
-    push_text(&mut root, "author", info.author);
-    push_text(&mut root, "version", info.version);
-    push_text(&mut root, "copyright", info.copyright);
-    push_text(&mut root, "license", info.license);
-    root.push(("generationTool", GENERATION_TOOL.to_string()));
-    root.push(("variableNamingConvention", "flat".to_string()));
+    let root = root_attributes(info, "3.0", ("instantiationToken", token));
     xml.open("fmiModelDescription", &root)?;
     write_model_exchange(&mut xml, info)?;
     write_co_simulation(&mut xml, info)?;

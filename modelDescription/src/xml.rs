@@ -118,6 +118,25 @@ pub(crate) fn push_text(attrs: &mut Attrs, key: &'static str, value: &str) {
     }
 }
 
+/// The attributes of `<fmiModelDescription>` both editions share, in order: `fmiVersion`,
+/// `modelName`, the identity (`guid` in FMI 2.0, `instantiationToken` in FMI 3.0), the texts of
+/// [`ModelInfo`], `generationTool`, `variableNamingConvention`.
+pub(crate) fn root_attributes(info: &ModelInfo, fmi_version: &str, identity: (&'static str, &str)) -> Attrs {
+    let mut root: Attrs = vec![
+        ("fmiVersion", fmi_version.to_string()),
+        ("modelName", info.model_name.to_string()),
+        (identity.0, identity.1.to_string()),
+    ];
+    push_text(&mut root, "description", info.description);
+    push_text(&mut root, "author", info.author);
+    push_text(&mut root, "version", info.version);
+    push_text(&mut root, "copyright", info.copyright);
+    push_text(&mut root, "license", info.license);
+    root.push(("generationTool", GENERATION_TOOL.to_string()));
+    root.push(("variableNamingConvention", "flat".to_string()));
+    root
+}
+
 /// Renders the complete `modelDescription.xml` for `guid`, after validating the table.
 pub fn render_xml<M>(
     info: &ModelInfo,
@@ -132,18 +151,7 @@ pub fn render_xml<M>(
     xml.w
         .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
 
-    let mut root: Attrs = vec![
-        ("fmiVersion", "2.0".to_string()),
-        ("modelName", info.model_name.to_string()),
-        ("guid", guid.to_string()),
-    ];
-    push_text(&mut root, "description", info.description);
-    push_text(&mut root, "author", info.author);
-    push_text(&mut root, "version", info.version);
-    push_text(&mut root, "copyright", info.copyright);
-    push_text(&mut root, "license", info.license);
-    root.push(("generationTool", GENERATION_TOOL.to_string()));
-    root.push(("variableNamingConvention", "flat".to_string()));
+    let mut root = root_attributes(info, "2.0", ("guid", guid));
     root.push(("numberOfEventIndicators", info.number_of_event_indicators.to_string()));
     xml.open("fmiModelDescription", &root)?;
 
