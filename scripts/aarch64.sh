@@ -70,19 +70,5 @@ aarch64_versions() {
 }
 
 aarch64_build() {
-    local t
-    t="$(now)"
-    local crates=() model crate
-    while read -r model crate; do
-        crates+=(-p "$crate")
-    done < <(fmu_rows)
-    log "aarch64: cargo zigbuild (Debian cargo) --release -Zbuild-std=std,panic_unwind" \
-        "--target $AARCH64_ZIG_TARGET (the .so of every FMU of fmus.txt, fmu-master, reliability tests)" >&2
-    aarch64_cargo zigbuild --release -Zbuild-std=std,panic_unwind --target "$AARCH64_ZIG_TARGET" \
-        "${crates[@]}" --lib -p fmu-master --bin fmu-master \
-        -p integration-tests --test reliability_fuzz --test reliability_bad_inputs \
-        --test reliability_state "$@" >&2 \
-        || die "AArch64 cargo build failed (see the compiler output above)"
-    log "aarch64: cargo build took $(elapsed "$t") s" >&2
-    printf '%s/%s/release\n' "$(aarch64_target_dir)" "$AARCH64_TRIPLE"
+    cross_build aarch64 aarch64_cargo zigbuild "$AARCH64_ZIG_TARGET" "$AARCH64_TRIPLE" "$(aarch64_target_dir)" "$@"
 }

@@ -63,19 +63,5 @@ win64_versions() {
 }
 
 win64_build() {
-    local t
-    t="$(now)"
-    local crates=() model crate
-    while read -r model crate; do
-        crates+=(-p "$crate")
-    done < <(fmu_rows)
-    log "win64: Debian cargo build --release -Zbuild-std=std,panic_unwind --target $WIN64_TRIPLE" \
-        "(the DLL of every FMU of fmus.txt, fmu-master.exe, reliability tests)" >&2
-    win64_cargo build --release -Zbuild-std=std,panic_unwind --target "$WIN64_TRIPLE" \
-        "${crates[@]}" --lib -p fmu-master --bin fmu-master \
-        -p integration-tests --test reliability_fuzz --test reliability_bad_inputs \
-        --test reliability_state "$@" >&2 \
-        || die "Windows cargo build failed (see the compiler output above)"
-    log "win64: cargo build took $(elapsed "$t") s" >&2
-    printf '%s/%s/release\n' "$(win64_target_dir)" "$WIN64_TRIPLE"
+    cross_build win64 win64_cargo build "$WIN64_TRIPLE" "$WIN64_TRIPLE" "$(win64_target_dir)" "$@"
 }
