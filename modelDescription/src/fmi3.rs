@@ -28,7 +28,7 @@ use crate::guid::{PLACEHOLDER_GUID, format_uuid, runtime_only_facts};
 use crate::validate::{CheckedTable, check_table, check_text};
 use crate::variables::{Access, Causality, ModelInfo, Variable, value_reference};
 use crate::xml::{
-    Attrs, Xml, bool_name, causality_name, initial_name, push_text, real_attr, root_attributes,
+    Attrs, Xml, bool_name, causality_name, initial_name, push_real_attrs, push_text, root_attributes,
     variability_name, write_default_experiment, write_log_categories, write_units,
 };
 
@@ -171,7 +171,6 @@ fn write_co_simulation(xml: &mut Xml, info: &ModelInfo) -> Result<(), Descriptio
 fn write_model_variables<M>(xml: &mut Xml, vars: &[Variable<M>], table: &CheckedTable) -> Result<(), DescriptionError> {
     xml.open("ModelVariables", &Attrs::new())?;
     for (i, (var, checked)) in vars.iter().zip(&table.variables).enumerate() {
-        let context = |what: &'static str| move || format!("variable {:?} {what}", var.name);
         let mut attrs: Attrs = vec![("name", var.name.to_string()), ("valueReference", value_reference(i).to_string())];
         push_text(&mut attrs, "description", var.description);
         attrs.push(("causality", causality_name(var.causality).to_string()));
@@ -182,18 +181,7 @@ fn write_model_variables<M>(xml: &mut Xml, vars: &[Variable<M>], table: &Checked
         let min = var.range.min.filter(|_| !var.range.min_exclusive);
         let tag = match var.access {
             Access::Real { .. } => {
-                if let Some(unit) = var.unit {
-                    attrs.push(("unit", unit.to_string()));
-                }
-                if let Some(start) = var.start {
-                    attrs.push(("start", real_attr(context("start"), start)?));
-                }
-                if let Some(min) = min {
-                    attrs.push(("min", real_attr(context("min"), min)?));
-                }
-                if let Some(max) = var.range.max {
-                    attrs.push(("max", real_attr(context("max"), max)?));
-                }
+                push_real_attrs(&mut attrs, var, min)?;
                 if let Some(state) = checked.derivative_of {
                     attrs.push(("derivative", value_reference(state).to_string()));
                 }

@@ -315,27 +315,34 @@ fn write_model_variables<M>(
 }
 
 /// The `<Real>`/`<Integer>`/`<Boolean>` child of a ScalarVariable.
+/// `unit`, `start`, `min`, `max` of a Real variable, in this order: the same in both editions
+/// (`<Real>` in FMI 2.0, `<Float64>` in FMI 3.0). `min` is the inclusive lower bound, if any.
+pub(crate) fn push_real_attrs<M>(attrs: &mut Attrs, var: &Variable<M>, min: Option<f64>) -> Result<(), DescriptionError> {
+    let context = |what: &'static str| move || format!("variable {:?} {what}", var.name);
+    if let Some(unit) = var.unit {
+        attrs.push(("unit", unit.to_string()));
+    }
+    if let Some(start) = var.start {
+        attrs.push(("start", real_attr(context("start"), start)?));
+    }
+    if let Some(min) = min {
+        attrs.push(("min", real_attr(context("min"), min)?));
+    }
+    if let Some(max) = var.range.max {
+        attrs.push(("max", real_attr(context("max"), max)?));
+    }
+    Ok(())
+}
+
 fn type_element<M>(
     var: &Variable<M>,
     derivative_of: Option<usize>,
 ) -> Result<(&'static str, Attrs), DescriptionError> {
-    let context = |what: &'static str| move || format!("variable {:?} {what}", var.name);
     let mut attrs = Attrs::new();
     let min = var.range.min.filter(|_| !var.range.min_exclusive);
     match var.access {
         Access::Real { .. } => {
-            if let Some(unit) = var.unit {
-                attrs.push(("unit", unit.to_string()));
-            }
-            if let Some(start) = var.start {
-                attrs.push(("start", real_attr(context("start"), start)?));
-            }
-            if let Some(min) = min {
-                attrs.push(("min", real_attr(context("min"), min)?));
-            }
-            if let Some(max) = var.range.max {
-                attrs.push(("max", real_attr(context("max"), max)?));
-            }
+            push_real_attrs(&mut attrs, var, min)?;
             if let Some(state) = derivative_of {
                 attrs.push(("derivative", (state + 1).to_string()));
             }
