@@ -11,13 +11,15 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 /// Marks a live instance; checked on every call to catch NULL-like misuse early.
 pub(crate) const INSTANCE_MAGIC: u64 = 0x4d52_4655_3249_4e53; // "MRFU2INS"
 
-/// Why a call failed.
+/// Why a call failed. Either way the call returns `fmi2Error`/`fmi3Error` and the instance
+/// leaves the states in which the simulation goes on ([`state_after_error`]): FMI 2.0 enters
+/// Error, FMI 3.0 Terminated; `fmi2Reset`/`fmi3Reset`, `fmi2SetFMUstate`/`fmi3SetFMUState` or
+/// `fmi2FreeInstance`/`fmi3FreeInstance` continue (docs/design.md, "Errors").
 pub enum Fail {
-    /// Rejected before anything was modified (bad argument, wrong state): the instance is
-    /// unchanged and stays usable.
+    /// Rejected before anything was modified (bad argument, wrong state): apart from the
+    /// state-machine state the instance is unchanged (its variables, time, experiment).
     Reject(String),
-    /// Failed after the simulation state may have changed (a failed step): the instance goes to
-    /// the Error state; `fmi2SetFMUstate`, `fmi2Reset` or `fmi2FreeInstance` recover.
+    /// Failed after the simulation state may have changed (a failed step).
     Broken(String),
 }
 
@@ -106,9 +108,48 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
+/// The state an instance in `from` enters when a call returns `fmi2Error`/`fmi3Error`.
+///
+/// * FMI 3.0 (section 2.3.1, super state FMU State Settable, which holds every state an instance
+///   can be in): "If any function called in super state FMU State Settable returns fmi3Error,
+///   the FMU enters state Terminated".
+/// * FMI 2.0 (sections 3.2.3 and 4.2.4, the state machines): "a function call for this
+///   instance returns fmi2Error" leads from every state of modelUnderEvaluation /
+///   slaveUnderEvaluation (Instantiated, InitializationMode and the initialized states) to
+///   Error; Terminated and Error are outside it and stay.
+pub fn state_after_error(fmi3: bool, from: FmuState) -> FmuState {
+    match (fmi3, from) {
+        (_, FmuState::Fatal) => FmuState::Fatal,
+        (true, _) => FmuState::Terminated,
+        (false, FmuState::Terminated | FmuState::Error) => from,
+        (false, _) => FmuState::Error,
+    }
+}
+
+/// Log `"<func>: <msg>"` for a call that returns `fmi2Error`, move the instance to
+/// [`state_after_error`] and say so in the message when the state changes.
+fn failed<M: Model>(inst: &mut Instance<M>, func: &str, msg: &str) -> fmi2Status {
+    let fmi3 = inst.logger.is_fmi3();
+    let to = state_after_error(fmi3, inst.state);
+    let tail = if to == inst.state {
+        String::new()
+    } else if fmi3 {
+        // written in FMI 2.0 names like every runtime message; the FMI 3.0 logger translates
+        format!(
+            "; the instance is now in state {} (FMI 3.0: an fmi2Error in FMU State Settable terminates it; fmi2Reset or fmi2SetFMUstate continue)",
+            to.name()
+        )
+    } else {
+        "; the instance is now in the Error state (fmi2Reset or fmi2SetFMUstate continue)".to_string()
+    };
+    inst.state = to;
+    inst.logger.error(&format!("{func}: {msg}{tail}"));
+    fmi2Error
+}
+
 /// Run `f` on the instance behind `c` if `c` is a live instance in a state allowed by `mask`.
-/// Rejections are logged as `"<func>: <reason>"`; panics never cross the C boundary: they are
-/// caught, logged and put the instance in the Error state.
+/// Every `fmi2Error` is logged as `"<func>: <reason>"` and moves the instance to
+/// [`state_after_error`]; panics never cross the C boundary: they are caught and logged.
 pub fn guard<M: Model>(c: fmi2Component, func: &'static str, mask: Mask, f: impl FnOnce(&mut Instance<M>) -> CallResult) -> fmi2Status {
     if c.is_null() {
         return fmi2Error;
@@ -122,40 +163,18 @@ pub fn guard<M: Model>(c: fmi2Component, func: &'static str, mask: Mask, f: impl
     }
     if !mask.belongs_to(inst.interface) {
         let other = if inst.interface == Interface::CoSimulation { Interface::ModelExchange } else { Interface::CoSimulation };
-        inst.logger.error(&format!(
-            "{func}: is a {} function, but this instance was instantiated as {} ({})",
-            other.name(),
-            inst.interface.type_name(),
-            inst.interface.name()
-        ));
-        return fmi2Error;
+        let msg = format!("is a {} function, but this instance was instantiated as {} ({})", other.name(), inst.interface.type_name(), inst.interface.name());
+        return failed(inst, func, &msg);
     }
     if !mask.contains(inst.state) {
-        inst.logger.error(&format!("{func}: not allowed in state {} (see the FMI 2.0 {} state machine)", inst.state.name(), inst.interface.name()));
-        return fmi2Error;
+        let msg = format!("not allowed in state {} (see the FMI 2.0 {} state machine)", inst.state.name(), inst.interface.name());
+        return failed(inst, func, &msg);
     }
     match catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *p }))) {
         Ok(Ok(status)) => status,
-        Ok(Err(Fail::Reject(msg))) => {
-            // SAFETY: the closure's borrow has ended.
-            let inst = unsafe { &mut *p };
-            inst.logger.error(&format!("{func}: {msg}"));
-            fmi2Error
-        }
-        Ok(Err(Fail::Broken(msg))) => {
-            // SAFETY: the closure's borrow has ended.
-            let inst = unsafe { &mut *p };
-            inst.state = FmuState::Error;
-            inst.logger.error(&format!("{func}: {msg}; the instance is now in the Error state"));
-            fmi2Error
-        }
-        Err(payload) => {
-            // SAFETY: the closure's borrow ended with the unwind.
-            let inst = unsafe { &mut *p };
-            inst.state = FmuState::Error;
-            inst.logger.error(&format!("{func}: internal error (panic: {}); the instance is now in the Error state", panic_text(&*payload)));
-            fmi2Error
-        }
+        // SAFETY (all three): the closure's borrow has ended (returned or unwound).
+        Ok(Err(Fail::Reject(msg) | Fail::Broken(msg))) => failed(unsafe { &mut *p }, func, &msg),
+        Err(payload) => failed(unsafe { &mut *p }, func, &format!("internal error (panic: {})", panic_text(&*payload))),
     }
 }
 

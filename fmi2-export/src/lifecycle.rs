@@ -17,6 +17,20 @@ pub(crate) fn c_str<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
     unsafe { CStr::from_ptr(p) }.to_str().map_err(|_| format!("`{what}` is not valid UTF-8"))
 }
 
+/// `instanceName` as the standards require it: not NULL, UTF-8, and (FMI 2.0.4 section 2.1.5,
+/// FMI 3.0 section 2.3.1) "a non empty string (in other words, must have at least one
+/// character that is not a white space)". Shared by `fmi2Instantiate` and `fmi3Instantiate*`.
+pub fn check_instance_name(p: fmi2String) -> Result<String, String> {
+    let name = c_str(p, "instanceName")?;
+    if name.is_empty() {
+        return Err("`instanceName` is the empty string; it must have at least one character that is not a white space".to_string());
+    }
+    if name.chars().all(char::is_whitespace) {
+        return Err(format!("`instanceName` = {name:?} has only white space; it must have at least one character that is not a white space"));
+    }
+    Ok(name.to_string())
+}
+
 /// `fmi2Instantiate`.
 ///
 /// # Safety
@@ -37,8 +51,11 @@ pub unsafe fn instantiate<M: Model>(
         }
         // SAFETY: non-NULL, points to the environment's callback struct; copied here.
         let callbacks = unsafe { *functions };
-        let name = c_str(instance_name, "instanceName").map(str::to_owned);
-        let cname = CString::new(name.clone().unwrap_or_else(|_| "(unnamed)".into())).unwrap_or_default();
+        let name = check_instance_name(instance_name);
+        // the logger is given the name as passed (an empty or blank one too), "(unnamed)" for
+        // NULL or non-UTF-8
+        let shown = c_str(instance_name, "instanceName").map_or_else(|_| "(unnamed)".to_string(), str::to_owned);
+        let cname = CString::new(shown).unwrap_or_default();
         let fail = |msg: String| -> fmi2Component {
             emit(&callbacks, &cname, fmi2Error, LOG_CATEGORIES[0].name, &format!("fmi2Instantiate: {msg}"));
             std::ptr::null_mut()

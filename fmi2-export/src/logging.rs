@@ -49,11 +49,33 @@ impl Logger {
         Logger { sink: Sink::Fmi3 { environment, callback, translate }, instance_name, logging_on, enabled: [logging_on; LOG_CATEGORIES.len()] }
     }
 
-    /// Errors and warnings are always reported; other categories only when debug logging is on
-    /// for them.
+    /// Whether this logger belongs to an FMI 3.0 instance.
+    pub fn is_fmi3(&self) -> bool {
+        matches!(self.sink, Sink::Fmi3 { .. })
+    }
+
+    /// Whether a message of `status` in `category` reaches the environment.
+    ///
+    /// * FMI 2.0: errors, warnings and fatal errors always (2.1.3: for `fmi2Warning`,
+    ///   `fmi2Error` and `fmi2Fatal` "Function logger was called in the FMU ... and it is
+    ///   expected that this function has shown the prepared information message to the user";
+    ///   `loggingOn = fmi2False` disables *debug* logging, and which categories it covers is the
+    ///   FMU's choice, 2.1.5); the other categories only when debug logging is on for them.
+    /// * FMI 3.0: only categories that are on (2.3.1: "If loggingOn = fmi3False, then any
+    ///   logging is disabled and the logMessage callback function must not be called by the
+    ///   FMU"; "logMessage must only be called for log categories that were enabled by calls to
+    ///   fmi3SetDebugLogging or via loggingOn = fmi3True"), errors included.
+    pub fn passes(&self, status: fmi2Status, category: usize) -> bool {
+        let on = self.logging_on && self.enabled[category];
+        match self.sink {
+            Sink::Fmi2(_) => on || matches!(status, fmi2Error | fmi2Fatal | fmi2Warning),
+            Sink::Fmi3 { .. } => on,
+        }
+    }
+
+    /// Pass `message` to the environment if [`Logger::passes`] says so.
     pub fn log(&self, status: fmi2Status, category: usize, message: &str) {
-        let always = matches!(status, fmi2Error | fmi2Fatal | fmi2Warning);
-        if !always && !(self.logging_on && self.enabled[category]) {
+        if !self.passes(status, category) {
             return;
         }
         match self.sink {

@@ -36,9 +36,13 @@ unsafe fn instantiate<M: Model>(
     extra: impl FnOnce() -> Result<(), String>,
 ) -> fmi3Instance {
     guard_free(std::ptr::null_mut(), || {
-        let name = c_str(instance_name, "instanceName").map(str::to_owned);
+        let name = fmi2_export::lifecycle::check_instance_name(instance_name);
+        // FMI 3.0 section 2.3.1: with loggingOn = fmi3False "any logging is disabled and the
+        // logMessage callback function must not be called by the FMU", a refusal included.
         let fail = |msg: String| -> fmi3Instance {
-            emit_fmi3(environment, log_message, fmi3Error, LOG_CATEGORIES[0].name, &format!("{func}: {msg}"));
+            if logging_on != fmi3False {
+                emit_fmi3(environment, log_message, fmi3Error, LOG_CATEGORIES[0].name, &format!("{func}: {msg}"));
+            }
             std::ptr::null_mut()
         };
         let name = match name {

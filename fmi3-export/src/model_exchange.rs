@@ -104,9 +104,12 @@ pub unsafe fn completed_integrator_step<M: Model>(c: fmi3Instance, no_set_prior:
     s
 }
 
-/// `fmi3GetNumberOfContinuousStates` / `fmi3GetNumberOfEventIndicators`.
+/// `fmi3GetNumberOfContinuousStates` / `fmi3GetNumberOfEventIndicators`: Model Exchange only
+/// (FMI 3.0 section 2.3.2: "This function can only be called in Model Exchange"; 2.3.4 to 2.3.8:
+/// "Not allowed in Co-Simulation and Scheduled Execution"), so a Co-Simulation instance is
+/// refused naming the interface.
 pub unsafe fn get_number<M: Model>(c: fmi3Instance, func: &'static str, n: usize, out: *mut usize) -> fmi3Status {
-    guard::<M>(c, func, allowed::SET_DEBUG_LOGGING, |_| {
+    guard::<M>(c, func, allowed::SET_DEBUG_LOGGING.only(Interface::ModelExchange), |_| {
         let name = if func.ends_with("States") { "nContinuousStates" } else { "nEventIndicators" };
         if out.is_null() {
             return reject(format!("`{name}` is NULL"));

@@ -204,8 +204,12 @@ pub fn command(p: &Parameters, x: &Inputs) -> Command {
     if raw > 0.0 && raw < p.u_max {
         Command { force, u: raw, branch: Branch { sky, ground, voltage: Regime::Inverse } }
     } else {
-        // raw <= 0 (the 0 V force already exceeds the request, or w has the wrong sign) or
-        // raw >= u_max; a NaN raw (non-finite inputs) stays NaN and is reported by the step
+        // Eq. (1) is linear in u with slope k_wb*w, so the clipped inverse is the u of
+        // [0, u_max] whose force is closest to the request, whatever the sign of w: raw <= 0
+        // when no voltage brings the force nearer (the 0 V force already exceeds the request
+        // and w has its sign, or it falls short and w has the other sign: raising u lowers
+        // |F|), raw >= u_max when even u_max falls short (or, with w of the other sign,
+        // still exceeds it). A NaN raw (non-finite inputs) stays NaN and is reported by the step.
         let u = if raw >= p.u_max { p.u_max } else if raw <= 0.0 { 0.0 } else { raw };
         Command { force, u, branch: Branch { sky, ground, voltage: Regime::Clipped } }
     }
@@ -327,6 +331,58 @@ mod tests {
         assert_eq!(command(&s, &x(0.3, 0.1, 0.0)).u, 2.0);
         // 2500*0.1 = 250 = 500*0.08 + 80 + 80 u -> u = 1.625
         assert!((command(&s, &x(0.1, 0.02, 0.0)).u - 1.625).abs() < 1e-12);
+    }
+
+    /// `w` of the other sign than the request (issue 20): eq. (1) then falls as u rises
+    /// (slope `k_wb*w < 0` for a positive request), so a higher voltage helps only when the
+    /// 0 V force is above the request. Numbers of the issue: v_b = 0.062, v_rel = 0.605,
+    /// w = -0.369, request 2500*0.062 = 155 N; the 0 V force is 500*0.605 - 80*0.369 =
+    /// 273.0 N, above it, so u_max (213.9 N) is nearer than 0 V and the map gives 2 V. With
+    /// the 0 V force below the request (v_rel = 0.2), 0 V.
+    #[test]
+    fn w_of_the_other_sign_gives_the_nearest_force() {
+        let force = |u: f64, inp: &Inputs| P.k_d * inp.v_rel + (P.k_wa + P.k_wb * u) * inp.w;
+        let inp = x(0.062, 0.062 - 0.605, -0.369);
+        let c = command(&P, &inp);
+        assert!((c.force - 155.0).abs() < 1e-9, "request {}", c.force);
+        assert_eq!(c.u, 2.0, "the 0 V force {} is above the request {}: u_max brings it nearest", force(0.0, &inp), c.force);
+        assert!((force(0.0, &inp) - 272.98).abs() < 1e-9 && (force(2.0, &inp) - 213.94).abs() < 1e-9);
+        assert!((force(c.u, &inp) - c.force).abs() < (force(0.0, &inp) - c.force).abs());
+        let short = x(0.3, 0.1, -0.5); // request 750 N, 0 V force 500*0.2 - 80*0.5 = 60 N
+        assert_eq!(command(&P, &short).u, 0.0, "raising u would lower the 60 N further from 750 N");
+        // in between: the exact inverse, force = request
+        let mid = x(0.062, 0.062 - 0.4, -0.369); // 0 V force 170.5 N > 155 N, u_max 111.5 N < 155 N
+        let c = command(&P, &mid);
+        assert_eq!(c.branch.voltage, Regime::Inverse);
+        assert!((force(c.u, &mid) - c.force).abs() < 1e-9);
+    }
+
+    /// Property: for every request with `w != 0`, either sign of `w`, the commanded u is the
+    /// voltage of [0, u_max] whose eq. (1) force is nearest the request: no u of a 2001-point
+    /// grid comes nearer than 1e-9 N (the map may tie the grid but never lose to it). 20 000
+    /// random points, about half with `w` of the other sign than the request.
+    #[test]
+    fn the_voltage_gives_the_nearest_achievable_force() {
+        let mut r = Rng(20);
+        let (mut other_sign, mut other_sign_positive) = (0, 0);
+        for i in 0..20_000 {
+            let p = Parameters { law: [Law::Skyhook, Law::Groundhook, Law::Hybrid][i % 3], alpha: r.next(), ..P };
+            let inp = x(r.range(-1.0, 1.0), r.range(-1.0, 1.0), r.range(-1.0, 1.0));
+            let c = command(&p, &inp);
+            if c.force == 0.0 || inp.w == 0.0 {
+                continue;
+            }
+            let miss = |u: f64| (p.k_d * inp.v_rel + (p.k_wa + p.k_wb * u) * inp.w - c.force).abs();
+            let best = (0..=2000).map(|k| miss(p.u_max * k as f64 / 2000.0)).fold(f64::INFINITY, f64::min);
+            assert!(miss(c.u) <= best + 1e-9, "u = {} misses by {} N, a grid voltage by {best} N ({inp:?}, request {})", c.u, miss(c.u), c.force);
+            if inp.w * c.force < 0.0 {
+                other_sign += 1;
+                if c.u > 0.0 {
+                    other_sign_positive += 1;
+                }
+            }
+        }
+        assert!(other_sign > 3000 && other_sign_positive > 300, "both cases exercised: {other_sign} other-sign requests, {other_sign_positive} with u > 0");
     }
 
     #[test]

@@ -394,6 +394,27 @@ impl Drop for Slave<'_> {
     }
 }
 
+/// The serialized FMU state `b` without its state-machine word and checksum, and that word:
+/// the byte layout of fmi2-export/src/snapshot.rs (header: magic 8, version 4, identifier and
+/// GUID 2+n each, payload length 8; payload (bincode, fixed-width little endian): interface
+/// u32, event time f64, state u32, ...; checksum 8 at the end). Two probes that differ only in
+/// the state word are the same simulation state in another state-machine state.
+pub fn split_state_word(b: &[u8]) -> (Vec<u8>, u32) {
+    let str_len = |at: usize| u16::from_le_bytes([b[at], b[at + 1]]) as usize;
+    let mut at = 8 + 4;
+    at += 2 + str_len(at);
+    at += 2 + str_len(at);
+    at += 8; // payload length
+    let word = at + 4 + 8;
+    let state = u32::from_le_bytes(b[word..word + 4].try_into().unwrap());
+    let mut rest = b[..word].to_vec();
+    rest.extend_from_slice(&b[word + 4..b.len() - 8]);
+    (rest, state)
+}
+
+/// The state word of the Error state in those bytes (`FmuState::Error`).
+pub const ERROR_STATE_WORD: u32 = 6;
+
 /// Value reference of `var` in `fmu` (from the packaged modelDescription.xml).
 pub fn vr(fmu: &str, var: &str) -> u32 {
     integration_tests::vr::vr(fmu, var)

@@ -35,7 +35,7 @@
 //! [`Stats::findings`]) are counted and reported instead of failing.
 #![allow(dead_code, non_upper_case_globals)]
 
-use super::rcommon::{Lib, Recorder, SplitMix, callbacks};
+use super::rcommon::{Lib, Recorder, SplitMix, callbacks, split_state_word};
 use integration_tests::fmi2_export::types::*;
 use proptest::prelude::*;
 use proptest::strategy::Union;
@@ -110,6 +110,8 @@ pub enum NameArg {
     Empty,
     NonUtf8,
     Percent,
+    /// Blanks and a tab: no character that is not a white space (refused, FMI 2.0.4 2.1.5).
+    Blank,
 }
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum GuidArg {
@@ -417,7 +419,7 @@ pub fn call(n_vars: u32) -> BoxedStrategy<Call> {
             2,
             (
                 slot(),
-                prop_oneof![6 => Just(NameArg::Ok), 1 => Just(NameArg::Null), 1 => Just(NameArg::Empty), 1 => Just(NameArg::NonUtf8), 1 => Just(NameArg::Percent)],
+                prop_oneof![6 => Just(NameArg::Ok), 1 => Just(NameArg::Null), 1 => Just(NameArg::Empty), 1 => Just(NameArg::NonUtf8), 1 => Just(NameArg::Percent), 1 => Just(NameArg::Blank)],
                 prop_oneof![6 => Just(1u32), 4 => Just(0u32), 1 => prop::sample::select(vec![2u32, 7, u32::MAX])],
                 prop_oneof![
                     8 => Just(GuidArg::Ok),
@@ -673,6 +675,34 @@ pub fn allowed(func: &str, st: St) -> bool {
         other => panic!("no state-machine row for {other}"),
     };
     states.contains(&st)
+}
+
+/// The state an instance in `st` is in after a call returned fmi2Error (FMI 2.0.4 sections
+/// 3.2.3 and 4.2.4, the state-machine figures: "a function call for this instance returns
+/// fmi2Error" leads from modelUnderEvaluation / slaveUnderEvaluation, i.e. every state but
+/// Terminated, Error and Fatal, to Error), written here independently of fmi2-export.
+pub fn after_error(st: St) -> St {
+    match st {
+        St::Terminated | St::Error | St::Fatal => st,
+        _ => St::Error,
+    }
+}
+
+/// The discriminant of `st` in the FMU-state bytes (the order of `FmuState`, appended-only
+/// because it is part of the byte format).
+pub fn state_word(st: St) -> u32 {
+    match st {
+        St::Instantiated => 0,
+        St::Init => 1,
+        St::StepComplete => 2,
+        St::StepFailed => 3,
+        St::StepCanceled => 4,
+        St::Terminated => 5,
+        St::Error => 6,
+        St::Fatal => 7,
+        St::Event => 8,
+        St::Continuous => 9,
+    }
 }
 
 /// The statuses a function may return at all (FMI 2.0 section 2.1.3 and the descriptions of
@@ -1116,15 +1146,34 @@ impl<'a> Harness<'a> {
             self.stats.refused_by_state += 1;
             Out::Refused
         } else if status == fmi2Error {
-            if first_reason.contains("now in the Error state") || (!logs && want == Want::OkOrBroken) {
-                // A logger-less instance cannot tell us; the probe below decides.
-                Out::Broken
-            } else {
-                Out::Rejected
-            }
+            // Rejected (nothing but the state-machine state changed) or Broken (a failed step
+            // changed the simulation state too): the probe below decides.
+            Out::Rejected
         } else {
             Out::Ok(status)
         };
+        let after = self.probe(s)?;
+        let mut out = out;
+        if status == fmi2Error {
+            // Every fmi2Error moves the instance to Error (from Terminated and Error it stays)
+            // and says so; apart from that state word a refused or rejected call changed nothing.
+            let to = after_error(st0);
+            let (b, _) = split_state_word(before.as_deref().unwrap_or_default());
+            let (a, word) = split_state_word(after.as_deref().unwrap_or_default());
+            if word != state_word(to) {
+                return self.fail(format!("{func} returned fmi2Error in state {}: the instance must be in state {} afterwards, its state word is {word}", st0.name(), to.name()));
+            }
+            if logs && to != st0 && !first_reason.contains("the instance is now in the Error state") {
+                return self.fail(format!("{func} moved the instance from {} to Error without saying so: {first_reason:?}", st0.name()));
+            }
+            if a != b {
+                if out == Out::Refused {
+                    return self.fail(format!("{func} was refused ({first_reason:?}) but changed the instance's state"));
+                }
+                out = Out::Broken;
+            }
+            self.slots[s].st = to;
+        }
         // The answer the arguments call for.
         if out != Out::Refused {
             let bad = match (want, out) {
@@ -1139,29 +1188,12 @@ impl<'a> Harness<'a> {
                 return self.fail(format!("{func} in state {}: expected {want:?}, got {out:?} ({:?})", st0.name(), first_reason));
             }
         }
-        let after = self.probe(s)?;
-        let mut out = out;
-        if out == Out::Broken && !logs {
-            // Without a log: Broken iff the state bytes changed (they hold the state machine).
-            if after == before {
-                out = Out::Rejected;
-                if want == Want::OkOrBroken {
-                    return self.fail(format!("{func} in state {}: a valid call was rejected", st0.name()));
-                }
-            }
-        }
         match out {
             Out::Broken => {
                 if pure {
-                    return self.fail(format!("{func} (a query) put the instance in the Error state: {first_reason}"));
+                    return self.fail(format!("{func} (a query) changed the simulation state: {first_reason}"));
                 }
                 self.stats.step_failures += 1;
-                self.slots[s].st = St::Error;
-            }
-            Out::Refused | Out::Rejected => {
-                if after != before {
-                    return self.fail(format!("{func} was rejected ({first_reason:?}) but changed the instance's state"));
-                }
             }
             Out::Ok(_) if pure => {
                 if after != before {
@@ -1196,6 +1228,7 @@ impl<'a> Harness<'a> {
             NameArg::Empty => Some(CString::new("").unwrap()),
             NameArg::NonUtf8 => Some(CString::new(vec![0x66u8, 0xff, 0xfe, 0x80]).unwrap()),
             NameArg::Percent => Some(CString::new("%s%n%d%%").unwrap()),
+            NameArg::Blank => Some(CString::new("  \t ").unwrap()),
         };
         let logged_name = match name {
             NameArg::Null | NameArg::NonUtf8 => "(unnamed)".to_string(),
@@ -1238,7 +1271,8 @@ impl<'a> Harness<'a> {
                 logging as fmi2Boolean,
             )
         };
-        let should = name_c.is_some() && name != NameArg::NonUtf8 && (kind == fmi2CoSimulation || kind == fmi2ModelExchange) && guid_right && cb != CbArg::Null;
+        // instanceName must be non-empty with a character that is not a white space
+        let should = name_c.is_some() && !matches!(name, NameArg::NonUtf8 | NameArg::Empty | NameArg::Blank) && (kind == fmi2CoSimulation || kind == fmi2ModelExchange) && guid_right && cb != CbArg::Null;
         let recs = rec.all();
         let errors: Vec<&Record> = recs.iter().filter(|r| r.status == fmi2Error).collect();
         let v = rec.take_violations();
