@@ -414,8 +414,16 @@ mod tests {
         assert!(m.contains("unknown value reference 9"), "{m}");
     }
 
+    /// After an fmi2Error: the instance is in Error (every fmi2Error leads there, FMI 2.0.4
+    /// 4.2.4); put it back in StepComplete as `fmi2SetFMUstate` of the state before would.
+    unsafe fn back<M: Model>(c: fmi2Component) {
+        let inst = unsafe { &mut *(c as *mut Instance<M>) };
+        assert_eq!(inst.state, FmuState::Error);
+        inst.state = FmuState::StepComplete;
+    }
+
     /// Through the exported functions: an invalid element rejects the whole call and changes
-    /// nothing (atomic), the instance stays usable; a valid call applies, the step consumes it;
+    /// nothing but the state (atomic); a valid call applies, the step consumes it;
     /// a ZOH model rejects every non-empty call and accepts the empty one; NULL arrays with
     /// n > 0 are rejected.
     #[test]
@@ -425,13 +433,16 @@ mod tests {
         unsafe {
             let s = set_real_input_derivatives::<Ramped>(c, [0, 1].as_ptr(), 2, [1, 1].as_ptr(), [4.0, 1.0].as_ptr());
             assert_eq!(s, fmi2Error);
+            back::<Ramped>(c);
             assert_eq!((*(c as *mut Instance<Ramped>)).model.x_der, 0.0, "partially applied");
             assert_eq!(set_real_input_derivatives::<Ramped>(c, std::ptr::null(), 1, [1].as_ptr(), [1.0].as_ptr()), fmi2Error);
+            back::<Ramped>(c);
             assert_eq!(set_real_input_derivatives::<Ramped>(c, [0].as_ptr(), 1, [1].as_ptr(), [4.0].as_ptr()), fmi2OK);
             let mut out = [0.0];
             assert_eq!(get_real_output_derivatives::<Ramped>(c, [1].as_ptr(), 1, [1].as_ptr(), out.as_mut_ptr()), fmi2OK);
             assert_eq!(out, [8.0]);
             assert_eq!(get_real_output_derivatives::<Ramped>(c, [1, 0].as_ptr(), 2, [1, 1].as_ptr(), out.as_mut_ptr()), fmi2Error);
+            back::<Ramped>(c);
             assert_eq!(do_step::<Ramped>(c, 0.0, 0.5, fmi2True), fmi2OK);
             let m = &(*(c as *mut Instance<Ramped>)).model;
             assert_eq!((m.x, m.x_der), (2.0, 0.0));
@@ -441,10 +452,11 @@ mod tests {
         let c = &mut *held as *mut Instance<Held> as fmi2Component;
         unsafe {
             assert_eq!(set_real_input_derivatives::<Held>(c, [0].as_ptr(), 1, [1].as_ptr(), [4.0].as_ptr()), fmi2Error);
+            back::<Held>(c);
             assert_eq!(set_real_input_derivatives::<Held>(c, std::ptr::null(), 0, std::ptr::null(), std::ptr::null()), fmi2OK);
             let mut out = [0.0];
             assert_eq!(get_real_output_derivatives::<Held>(c, [1].as_ptr(), 1, [1].as_ptr(), out.as_mut_ptr()), fmi2Error);
-            assert_eq!((*(c as *mut Instance<Held>)).state, FmuState::StepComplete);
+            back::<Held>(c);
         }
         // the defaults reject too when called directly
         assert!(Held::default().set_input_derivative(0, 1, 1.0).is_err());

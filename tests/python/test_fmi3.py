@@ -303,6 +303,8 @@ def _bare(model, tmp_path, log, me=False, init=True, **kw):
     unzip = extract(str(path), unzipdir=str(tmp_path / f"{model}-bad{'me' if me else 'cs'}"))
     cls = FMU3Model if me else FMU3Slave
     fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=model, instanceName=model)
+    # loggingOn = True: with it off an FMI 3.0 FMU must not call logMessage at all (2.3.1)
+    kw.setdefault("loggingOn", True)
     fmu.instantiate(logMessage=log, **kw)
     if init:
         fmu.enterInitializationMode(startTime=0.0)
@@ -310,7 +312,11 @@ def _bare(model, tmp_path, log, me=False, init=True, **kw):
     return fmu, md
 
 
-def _expect_error(log, call, function, *needles):
+def _expect_error(log, call, function, *needles, fmu=None):
+    """`call` fails with fmi3Error and a message naming `function` and `needles`. With `fmu`:
+    the instance is then in Terminated (FMI 3.0 2.3.1: every fmi3Error in FMU State Settable),
+    and fmi3SetFMUState of the state taken before the call brings it back."""
+    state = fmu.getFMUState() if fmu is not None else None
     before = len(log.records)
     with pytest.raises(Exception) as info:
         call()
@@ -322,6 +328,10 @@ def _expect_error(log, call, function, *needles):
     for needle in needles:
         assert needle.lower() in text.lower(), f"log lacks {needle!r}:\n{text}"
     assert "fmi2" not in text and "FMI 2.0" not in text, f"an FMI 2.0 name in an FMI 3.0 message:\n{text}"
+    if fmu is not None:
+        assert "now in state Terminated" in text or "not allowed in state Terminated" in text, text
+        fmu.setFMUState(state)
+        fmu.freeFMUState(state)
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -331,7 +341,7 @@ def test_bad_values_are_fmi3_errors_naming_function_variable_value(model, tmp_pa
     n = len(md.modelVariables)
     inp = next((v for v in md.modelVariables if v.causality == "input" and v.type == "Float64"), None)
     if inp is not None:
-        _expect_error(log, lambda: fmu.setFloat64([inp.valueReference], [float("nan")]), "fmi3SetFloat64", f"`{inp.name}`", "nan")
+        _expect_error(log, lambda: fmu.setFloat64([inp.valueReference], [float("nan")]), "fmi3SetFloat64", f"`{inp.name}`", "nan", fmu=fmu)
     else:
         # an FMU without inputs (the road): NaN into a Float64 parameter before initialization,
         # and the type checks below on an output
@@ -341,20 +351,20 @@ def test_bad_values_are_fmi3_errors_naming_function_variable_value(model, tmp_pa
         _expect_error(log2, lambda: fmu2.setFloat64([par.valueReference], [float("nan")]), "fmi3SetFloat64", f"`{par.name}`", "nan")
         fmu2.freeInstance()
         inp = next(v for v in md.modelVariables if v.causality == "output" and v.type == "Float64")
-    _expect_error(log, lambda: fmu.setFloat64([n + 5], [1.0]), "fmi3SetFloat64", f"{n + 5}")
-    _expect_error(log, lambda: fmu.getFloat64([n + 5]), "fmi3GetFloat64", f"{n + 5}")
-    _expect_error(log, lambda: fmu.setFloat64([n - 1], [2.5]), "fmi3SetFloat64", "`time`", "2.5")
+    _expect_error(log, lambda: fmu.setFloat64([n + 5], [1.0]), "fmi3SetFloat64", f"{n + 5}", fmu=fmu)
+    _expect_error(log, lambda: fmu.getFloat64([n + 5]), "fmi3GetFloat64", f"{n + 5}", fmu=fmu)
+    _expect_error(log, lambda: fmu.setFloat64([n - 1], [2.5]), "fmi3SetFloat64", "`time`", "2.5", fmu=fmu)
     assert fmu.getFloat64([n - 1]) == [0.0], "time after initialization"
-    _expect_error(log, lambda: fmu.getInt32([inp.valueReference]), "fmi3GetInt32", f"`{inp.name}`", "Float64")
-    _expect_error(log, lambda: fmu.getFloat32([inp.valueReference]), "fmi3GetFloat32", f"`{inp.name}`", "Float32")
-    _expect_error(log, lambda: fmu.getFloat64([inp.valueReference], nValues=2), "fmi3GetFloat64", "nValues = 2")
-    _expect_error(log, lambda: fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=-1.0), "fmi3DoStep", "-1")
-    _expect_error(log, lambda: fmu.enterConfigurationMode(), "fmi3EnterConfigurationMode", "structural parameters")
-    _expect_error(log, lambda: fmu.getClock([0]), "fmi3GetClock", "clocks")
-    _expect_error(log, lambda: fmu.enterEventMode(), "fmi3EnterEventMode", "hasEventMode = false")
-    _expect_error(log, lambda: fmu.fmi3EvaluateDiscreteStates(fmu.component), "fmi3EvaluateDiscreteStates", "providesEvaluateDiscreteStates")
-    _expect_error(log, lambda: fmu.enterInitializationMode(), "fmi3EnterInitializationMode", "StepMode")
-    # the instance is still usable after every rejection
+    _expect_error(log, lambda: fmu.getInt32([inp.valueReference]), "fmi3GetInt32", f"`{inp.name}`", "Float64", fmu=fmu)
+    _expect_error(log, lambda: fmu.getFloat32([inp.valueReference]), "fmi3GetFloat32", f"`{inp.name}`", "Float32", fmu=fmu)
+    _expect_error(log, lambda: fmu.getFloat64([inp.valueReference], nValues=2), "fmi3GetFloat64", "nValues = 2", fmu=fmu)
+    _expect_error(log, lambda: fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=-1.0), "fmi3DoStep", "-1", fmu=fmu)
+    _expect_error(log, lambda: fmu.enterConfigurationMode(), "fmi3EnterConfigurationMode", "structural parameters", fmu=fmu)
+    _expect_error(log, lambda: fmu.getClock([0]), "fmi3GetClock", "clocks", fmu=fmu)
+    _expect_error(log, lambda: fmu.enterEventMode(), "fmi3EnterEventMode", "hasEventMode = false", fmu=fmu)
+    _expect_error(log, lambda: fmu.fmi3EvaluateDiscreteStates(fmu.component), "fmi3EvaluateDiscreteStates", "providesEvaluateDiscreteStates", fmu=fmu)
+    _expect_error(log, lambda: fmu.enterInitializationMode(), "fmi3EnterInitializationMode", "StepMode", fmu=fmu)
+    # each rejection terminated the instance and fmi3SetFMUState brought it back
     fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
     assert fmu.getFloat64([n - 1]) == [STEP]
     fmu.terminate()
@@ -373,7 +383,7 @@ def test_every_bounded_parameter_rejects_a_value_outside(model, tmp_path):
         setter, getter = (fmu.setFloat64, "fmi3SetFloat64") if v.type == "Float64" else (fmu.setInt32, "fmi3SetInt32")
         value = bad if v.type == "Float64" else int(bad)
         shown = repr(value).removesuffix(".0")  # Rust's Display: shortest round trip, no ".0"
-        _expect_error(log, lambda: setter([v.valueReference], [value]), getter, f"`{v.name}`", shown)
+        _expect_error(log, lambda: setter([v.valueReference], [value]), getter, f"`{v.name}`", shown, fmu=fmu)
         checked += 1
     assert checked > 0, f"{model} has no bounded parameter"
     fmu.freeInstance()
@@ -387,11 +397,141 @@ def test_instantiation_refuses_event_mode_and_a_foreign_token(model, tmp_path):
     log = Log()
     fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=model, instanceName=model)
     with pytest.raises(Exception):
-        fmu.instantiate(logMessage=log, eventModeUsed=True)
+        fmu.instantiate(logMessage=log, loggingOn=True, eventModeUsed=True)
     assert "fmi3InstantiateCoSimulation" in log.text() and "eventModeUsed" in log.text(), log.text()
     guid2 = read_model_description(str(fmi2_path(model))).guid
     other = FMU3Slave(guid=guid2, unzipDirectory=unzip, modelIdentifier=model, instanceName=model)
     with pytest.raises(Exception):
-        other.instantiate(logMessage=log)
+        other.instantiate(logMessage=log, loggingOn=True)
     assert guid2 in log.text() and "instantiationToken" in log.text(), log.text()
     assert "fmi2" not in log.text()
+
+
+# --- issue 20: the five FMI 3.0 conformance cases -------------------------------------------
+
+
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("me", [False, True])
+@pytest.mark.parametrize("name", ["", "  \t "])
+def test_instance_name_needs_a_character_that_is_not_white_space(model, me, name, tmp_path):
+    """2.3.1: "instanceName must be a non empty string (in other words, must have at least one
+    character that is not a white space)": NULL returned, the reason logged."""
+    path = fmi3_path(model)
+    md = read_model_description(str(path))
+    unzip = extract(str(path), unzipdir=str(tmp_path / f"{model}-name"))
+    log = Log()
+    cls = FMU3Model if me else FMU3Slave
+    fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=model, instanceName=name)
+    with pytest.raises(Exception):
+        fmu.instantiate(logMessage=log, loggingOn=True)
+    func = "fmi3InstantiateModelExchange" if me else "fmi3InstantiateCoSimulation"
+    assert func in log.text() and "instanceName" in log.text() and "white space" in log.text(), log.text()
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_an_error_terminates_the_instance(model, tmp_path):
+    """2.3.1: "If any function called in super state FMU State Settable returns fmi3Error, the
+    FMU enters state Terminated": after a rejected fmi3SetFloat64 the step is refused (not allowed
+    in Terminated), values stay readable, fmi3Reset and fmi3SetFMUState continue; an error in
+    Instantiated terminates too."""
+    log = Log()
+    fmu, md = _bare(model, tmp_path, log)
+    n = len(md.modelVariables)
+    fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
+    state = fmu.getFMUState()
+    before = len(log.records)
+    with pytest.raises(Exception):
+        fmu.setFloat64([n + 5], [1.0])
+    text = "\n".join(m for _, _, m in log.records[before:])
+    assert "fmi3SetFloat64" in text and "now in state Terminated" in text and "fmi3Reset" in text, text
+    _expect_error(log, lambda: fmu.doStep(currentCommunicationPoint=STEP, communicationStepSize=STEP), "fmi3DoStep", "not allowed in state Terminated")
+    _expect_error(log, lambda: fmu.enterInitializationMode(), "fmi3EnterInitializationMode", "Terminated")
+    assert fmu.getFloat64([n - 1]) == [STEP], "time is readable in Terminated"
+    fmu.setFMUState(state)
+    fmu.doStep(currentCommunicationPoint=STEP, communicationStepSize=STEP)
+    assert fmu.getFloat64([n - 1]) == [2 * STEP]
+    fmu.freeFMUState(state)
+    # an error in Instantiated: Terminated too; fmi3Reset starts over
+    fmu.reset()
+    with pytest.raises(Exception):
+        fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
+    _expect_error(log, lambda: fmu.enterInitializationMode(startTime=0.0), "fmi3EnterInitializationMode", "not allowed in state Terminated")
+    fmu.reset()
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_logging_off_means_no_log_message_call(model, tmp_path):
+    """2.3.1: "If loggingOn = fmi3False, then any logging is disabled and the logMessage callback
+    function must not be called by the FMU"; the same after fmi3SetDebugLogging(false, 0, NULL);
+    fmi3SetDebugLogging(true, {logStatusError}) brings back the error messages only."""
+    md = read_model_description(str(fmi3_path(model)))
+    n = len(md.modelVariables)
+    log = Log()
+    fmu, _ = _bare(model, tmp_path / "off", log, loggingOn=False)
+    with pytest.raises(Exception):
+        fmu.setFloat64([n + 5], [1.0])
+    fmu.reset()
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
+    fmu.freeInstance()
+    assert log.records == [], f"logMessage called with loggingOn = false: {log.records}"
+    # a refused instantiation with loggingOn = false: no message either
+    unzip = extract(str(fmi3_path(model)), unzipdir=str(tmp_path / "off-name"))
+    bad = FMU3Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=model, instanceName="")
+    with pytest.raises(Exception):
+        bad.instantiate(logMessage=log, loggingOn=False)
+    assert log.records == [], log.records
+    # loggingOn = true, then everything off, then only logStatusError
+    log2 = Log()
+    fmu, _ = _bare(model, tmp_path / "on", log2)
+    fmu.fmi3SetDebugLogging(fmu.component, False, 0, None)
+    before = len(log2.records)
+    with pytest.raises(Exception):
+        fmu.setFloat64([n + 5], [1.0])
+    fmu.reset()
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    assert log2.records[before:] == [], f"logMessage called after fmi3SetDebugLogging(false, 0, NULL): {log2.records[before:]}"
+    fmu.setDebugLogging(True, ["logStatusError"])
+    with pytest.raises(Exception):
+        fmu.setFloat64([n + 5], [1.0])
+    new = log2.records[before:]
+    assert new and all(c == "logStatusError" and s == FMI3_ERROR for s, c, _ in new), new
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_model_exchange_functions_are_refused_on_co_simulation(model, tmp_path):
+    """2.3.2 ("This function can only be called in Model Exchange") and 2.3.4 to 2.3.8 ("Not
+    allowed in Co-Simulation"): fmi3GetNumberOfContinuousStates / ...EventIndicators on a
+    Co-Simulation instance return fmi3Error with a message naming the interface; on a Model
+    Exchange instance they return the counts of modelDescription.xml."""
+    import ctypes
+
+    md = read_model_description(str(fmi3_path(model)))
+    log = Log()
+    cs, _ = _bare(model, tmp_path / "cs", log, init=False)
+    for func in ("fmi3GetNumberOfContinuousStates", "fmi3GetNumberOfEventIndicators"):
+        f = getattr(cs.dll, func)
+        f.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_size_t)]
+        f.restype = ctypes.c_int
+        count = ctypes.c_size_t(12345)
+        cs.reset()
+        before = len(log.records)
+        assert f(cs.component, ctypes.byref(count)) == 3, func
+        assert count.value == 12345, f"{func} wrote its output on a refusal"
+        text = "\n".join(m for _, _, m in log.records[before:])
+        assert func in text and "Model Exchange" in text and "Co-Simulation" in text, text
+    cs.freeInstance()
+    if md.modelExchange is None:
+        return
+    me, _ = _bare(model, tmp_path / "me", Log(), me=True, init=False)
+    assert me.getNumberOfContinuousStates() == len(md.derivatives)
+    assert me.getNumberOfEventIndicators() == (md.numberOfEventIndicators or 0)
+    me.freeInstance()

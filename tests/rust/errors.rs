@@ -1,7 +1,9 @@
 //! Every error path, through the raw `libloading` importer (what an importer library will not
 //! call): each error returns `fmi2Error` and logs (at error level, whatever the debug-logging
-//! switch) a message naming the function, the variable or argument and the value, and leaves
-//! the instance usable (checked by reading the value back and stepping afterwards).
+//! switch) a message naming the function, the variable or argument and the value, and changes
+//! nothing but the state-machine state (every fmi2Error leads to Error; the instances here
+//! recover with fmi2SetFMUstate of the state before the call, [`Inst::recovering`], and are
+//! checked by reading the value back and stepping afterwards).
 //!
 //! The requirement "the message names the rejected value" is checked in separate tests
 //! (`*_names_the_value`) where the core behaviour (status, function, variable, unchanged
@@ -24,9 +26,11 @@ fn both() -> [&'static raw::Fmu; 2] {
     [damper_fmu(), car_fmu()]
 }
 
-/// An instance in StepComplete at t = 0.
+/// An instance in StepComplete at t = 0, recovering from each error (see
+/// [`Inst::recovering`]: every fmi2Error puts the instance in the Error state; these tests
+/// check the messages and that nothing else changed, then go on from the state before).
 fn ready(fmu: &'static raw::Fmu, label: &str) -> Inst {
-    let i = Inst::new(fmu, label);
+    let i = Inst::new(fmu, label).recovering();
     i.init(0.0, None);
     i
 }
@@ -236,7 +240,7 @@ fn check_ranges(fmu: &'static raw::Fmu, cases: &[RangeCase], check_value_in_mess
     // Once in Instantiated (before fmi2SetupExperiment), once in Initialization Mode (where the
     // value can be read back).
     for in_init in [false, true] {
-        let i = Inst::new(fmu, "ranges");
+        let i = Inst::new(fmu, "ranges").recovering();
         if in_init {
             i.log.expect_ok(i.setup(0.0, None), "setup");
             i.log.expect_ok(i.enter_init(), "enter");
@@ -376,7 +380,7 @@ fn check_outputs_cannot_be_set(check_value: bool) {
     ];
     for (fmu, outs) in [(damper_fmu(), d_out), (car_fmu(), c_out)] {
         // In Instantiated, Initialization Mode and StepComplete.
-        let i = Inst::new(fmu, "set-output");
+        let i = Inst::new(fmu, "set-output").recovering();
         for phase in 0..3 {
             match phase {
                 1 => {
@@ -418,7 +422,7 @@ fn wrong_call_order_is_rejected_and_the_instance_stays_usable() {
     for fmu in both() {
         let out = if fmu.name == "mr_damper" { damper::F() } else { car::Z_B() };
         let input = if fmu.name == "mr_damper" { damper::V_REL() } else { car::F_D() };
-        let i = Inst::new(fmu, "order");
+        let i = Inst::new(fmu, "order").recovering();
         // Instantiated
         i.log.expect_error(i.do_step(0.0, 1e-3), "fmi2DoStep in Instantiated", &["fmi2DoStep", "Instantiated"]);
         let (s, _) = i.get_real(&[out]);
@@ -505,7 +509,7 @@ fn communication_point_mismatch_is_rejected_and_tiny_drift_tolerated() {
             tm += 1e-3;
         }
         // At a large time the tolerance is relative.
-        let j = Inst::new(fmu, "comm-point-large-t");
+        let j = Inst::new(fmu, "comm-point-large-t").recovering();
         j.init(1e6, None);
         j.step(1e6 + 1e-7, 1.0);
     }
@@ -514,7 +518,7 @@ fn communication_point_mismatch_is_rejected_and_tiny_drift_tolerated() {
 #[test]
 fn steps_beyond_stop_time_are_rejected() {
     for fmu in both() {
-        let i = Inst::new(fmu, "stop-time");
+        let i = Inst::new(fmu, "stop-time").recovering();
         i.init(0.0, Some(0.05));
         let mut t = 0.0;
         for _ in 0..49 {
@@ -827,7 +831,8 @@ fn status_functions() {
 
 #[test]
 fn a_failing_step_enters_the_error_state_and_reset_or_set_fmu_state_recover() {
-    let i = ready(damper_fmu(), "step-failure");
+    let i = Inst::new(damper_fmu(), "step-failure");
+    i.init(0.0, None);
     i.set(&[damper::V_REL()], &[0.1]);
     i.step(0.0, 1e-3);
     let saved = i.get_state();
@@ -852,4 +857,72 @@ fn a_failing_step_enters_the_error_state_and_reset_or_set_fmu_state_recover() {
     i.log.expect_ok(i.reset(), "fmi2Reset in Error");
     i.init(0.0, None);
     still_usable(&i);
+}
+
+// --- issue 20: instanceName, and every fmi2Error leads to the Error state ---------------------
+
+/// FMI 2.0.4 section 2.1.5: "It is not allowed to provide a null pointer and this string must
+/// be non-empty (in other words, must have at least one character that is no white space)".
+#[test]
+fn an_empty_or_blank_instance_name_is_refused() {
+    let fmu = damper_fmu();
+    let guid = std::ffi::CString::new(fmu.guid.clone()).unwrap();
+    let cb = raw::callbacks();
+    for name in ["", "  \t "] {
+        let before = logcap::messages_for(name).len();
+        let n = std::ffi::CString::new(name).unwrap();
+        let c = unsafe { (fmu.api.fmi2Instantiate)(n.as_ptr(), fmi2CoSimulation, guid.as_ptr(), fmu.resource_uri.as_ptr(), &*cb, 0, 0) };
+        assert!(c.is_null(), "fmi2Instantiate with instanceName {name:?} must fail");
+        let after = logcap::messages_for(name);
+        assert!(
+            after[before.min(after.len())..].iter().any(|m| m.level == log::Level::Error
+                && logcap::mentions(&m.message, "fmi2Instantiate")
+                && m.message.contains("instanceName")
+                && m.message.contains("white space")),
+            "no message naming instanceName for {name:?}:\n{}",
+            logcap::render(&after)
+        );
+    }
+}
+
+/// FMI 2.0.4 sections 3.2.3 and 4.2.4 (the state machines): "a function call for this instance
+/// returns fmi2Error" leads from Instantiated, Initialization Mode and the initialized states to
+/// Error, where only the getters, the FMU-state functions, fmi2Reset and fmi2FreeInstance work;
+/// Terminated and Error stay as they are. The message says so.
+#[test]
+fn every_fmi2_error_leads_to_the_error_state() {
+    for fmu in both() {
+        let input = if fmu.name == "mr_damper" { damper::V_REL() } else { car::F_D() };
+        let out = if fmu.name == "mr_damper" { damper::F() } else { car::Z_B() };
+        // StepComplete: a rejected set (NaN), nothing else changed
+        let i = ready(fmu, "to-error").recovering_off();
+        i.step(0.0, 1e-3);
+        let saved = i.get_state();
+        let y = i.real(out);
+        let s = i.set_real(&[input], &[f64::NAN]);
+        i.log.expect_error(s, "fmi2SetReal(NaN)", &["fmi2SetReal", "NaN", "Error"]);
+        assert!(i.log.all().last().is_some_and(|m| m.message.ends_with("the instance is now in the Error state (fmi2Reset or fmi2SetFMUstate continue)")));
+        i.log.expect_error(i.do_step(1e-3, 1e-3), "fmi2DoStep in Error", &["fmi2DoStep", "Error"]);
+        i.log.expect_error(i.terminate(), "fmi2Terminate in Error", &["fmi2Terminate", "Error"]);
+        i.log.expect_error(i.set_real(&[input], &[0.1]), "fmi2SetReal in Error", &["fmi2SetReal", "Error"]);
+        assert_eq!(i.real(out).to_bits(), y.to_bits(), "{}: outputs readable in Error, unchanged", fmu.name);
+        i.log.expect_ok(i.set_state(saved), "fmi2SetFMUstate in Error");
+        i.step(1e-3, 1e-3);
+        // Instantiated: a call in the wrong state leads to Error too
+        i.log.expect_ok(i.reset(), "fmi2Reset");
+        i.log.expect_error(i.do_step(0.0, 1e-3), "fmi2DoStep in Instantiated", &["fmi2DoStep", "Instantiated", "Error"]);
+        i.log.expect_error(i.setup(0.0, None), "fmi2SetupExperiment in Error", &["fmi2SetupExperiment", "Error"]);
+        i.log.expect_ok(i.reset(), "fmi2Reset in Error");
+        i.init(0.0, None);
+        i.step(0.0, 1e-3);
+        // Terminated: an error there leaves the state as it is (fmi2GetStatus works in
+        // Terminated, not in Error)
+        i.log.expect_ok(i.terminate(), "fmi2Terminate");
+        i.log.expect_error(i.terminate(), "fmi2Terminate twice", &["fmi2Terminate", "Terminated"]);
+        assert!(!i.log.all().last().is_some_and(|m| m.message.contains("now in the Error state")));
+        let _ = i.time(); // fmi2GetRealStatus, allowed in Terminated only
+        i.log.expect_ok(i.reset(), "fmi2Reset");
+        i.init(0.0, None);
+        still_usable(&i);
+    }
 }

@@ -311,7 +311,9 @@ fn random_call_sequences_keep_every_invariant() {
 /// sequences of operations, each applied to an FMI 3.0 instance of `dist/fmi3/<fmu>.fmu` and,
 /// spelled in FMI 2.0, to an FMI 2.0 instance of `dist/<fmu>.fmu` (Co-Simulation and Model
 /// Exchange). Invariants after every operation: no crash; both editions return the same status
-/// (`fmi3OK`/`fmi3Error` exactly where FMI 2.0 gives `fmi2OK`/`fmi2Error`); every Float64/Real
+/// (`fmi3OK`/`fmi3Error` exactly where FMI 2.0 gives `fmi2OK`/`fmi2Error`; after an error the
+/// FMI 3.0 instance is in Terminated and the FMI 2.0 one in Error, which allow the same calls
+/// of these operations, so the statuses go on agreeing); every Float64/Real
 /// value reads the same bits in both (or both refuse); every error the FMI 3.0 instance logs
 /// starts with an `fmi3` function name and contains no FMI 2.0 name; FMI 3.0-only features
 /// (clocks, Configuration Mode, Float32, `fmi3EvaluateDiscreteStates`, `fmi3EnterStepMode`) are
@@ -541,7 +543,9 @@ mod fmi3_mirror {
                         if s != 3 || after.0 != before.0 || after.1.iter().zip(&before.1).any(|(a, b)| a.to_bits() != b.to_bits()) {
                             return Err(format!("FMI 3.0-only call {k}: status {s}, values changed or readable differently"));
                         }
-                        (3, 3)
+                        // the FMI 2.0 twin gets an fmi2Error too (fmi2CancelStep: allowed in no
+                        // state that occurs), so both leave the simulation states alike
+                        ((a2.fmi2CancelStep)(c2), 3)
                     }
                 }
             };

@@ -269,6 +269,8 @@ pub struct Inst {
     pub fmu: &'static Fmu,
     pub c: fmi2Component,
     pub log: LogView,
+    /// See [`Inst::recovering`].
+    recover: Cell<bool>,
     _name: CString,
     _callbacks: Box<fmi2CallbackFunctions>,
 }
@@ -322,7 +324,47 @@ impl Inst {
         let r = instantiate(fmu, label, fmu_type, Some(&fmu.guid), logging_on);
         assert!(!r.c.is_null(), "fmi2Instantiate of {} returned NULL; log:\n{}", fmu.name, logcap::render(&r.log.all()));
         r.log.new_messages();
-        Inst { fmu, c: r.c, log: r.log, _name: r.name, _callbacks: r.callbacks }
+        Inst { fmu, c: r.c, log: r.log, recover: Cell::new(false), _name: r.name, _callbacks: r.callbacks }
+    }
+
+    /// This instance, recovering from every `fmi2Error` of the wrappers below: each call is
+    /// preceded by `fmi2GetFMUstate`, and when it returns `fmi2Error` (which puts the instance
+    /// in the Error state, FMI 2.0.4 sections 3.2.3 and 4.2.4, docs/design.md) that state is
+    /// restored with `fmi2SetFMUstate` (asserted OK) before the wrapper returns. For tests of
+    /// error *messages* that go on with the same instance (tests/rust/errors.rs); the transition
+    /// itself is tested without this (tests/rust/lifecycle.rs).
+    pub fn recovering(self) -> Inst {
+        self.recover.set(true);
+        self
+    }
+
+    /// This instance without the recovery of [`Inst::recovering`].
+    pub fn recovering_off(self) -> Inst {
+        self.recover.set(false);
+        self
+    }
+
+    /// `f` (one FMI call), with the recovery of [`Inst::recovering`] when it is on.
+    #[track_caller]
+    fn call(&self, f: impl FnOnce() -> fmi2Status) -> fmi2Status {
+        if !self.recover.get() {
+            return f();
+        }
+        let api = self.api();
+        let mut before: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: a live instance, a fresh state slot.
+        let got = unsafe { (api.fmi2GetFMUstate)(self.c, &mut before) } == fmi2OK;
+        let s = f();
+        if got {
+            if s == fmi2Error {
+                // SAFETY: a state of this instance.
+                let r = unsafe { (api.fmi2SetFMUstate)(self.c, before) };
+                assert_eq!(r, fmi2OK, "{}: fmi2SetFMUstate of the state before an fmi2Error returned {}", self.fmu.name, status_name(r));
+            }
+            // SAFETY: as above; freed once.
+            unsafe { (api.fmi2FreeFMUstate)(self.c, &mut before) };
+        }
+        s
     }
 
     pub fn api(&self) -> &'static Api {
@@ -330,16 +372,16 @@ impl Inst {
     }
 
     pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
-        unsafe { (self.api().fmi2SetupExperiment)(self.c, fmi2False, 0.0, start, stop.is_some() as fmi2Boolean, stop.unwrap_or(0.0)) }
+        self.call(|| unsafe { (self.api().fmi2SetupExperiment)(self.c, fmi2False, 0.0, start, stop.is_some() as fmi2Boolean, stop.unwrap_or(0.0)) })
     }
     pub fn enter_init(&self) -> fmi2Status {
-        unsafe { (self.api().fmi2EnterInitializationMode)(self.c) }
+        self.call(|| unsafe { (self.api().fmi2EnterInitializationMode)(self.c) })
     }
     pub fn exit_init(&self) -> fmi2Status {
-        unsafe { (self.api().fmi2ExitInitializationMode)(self.c) }
+        self.call(|| unsafe { (self.api().fmi2ExitInitializationMode)(self.c) })
     }
     pub fn terminate(&self) -> fmi2Status {
-        unsafe { (self.api().fmi2Terminate)(self.c) }
+        self.call(|| unsafe { (self.api().fmi2Terminate)(self.c) })
     }
     pub fn reset(&self) -> fmi2Status {
         unsafe { (self.api().fmi2Reset)(self.c) }
@@ -362,20 +404,20 @@ impl Inst {
 
     pub fn set_real(&self, vr: &[u32], v: &[f64]) -> fmi2Status {
         assert_eq!(vr.len(), v.len());
-        unsafe { (self.api().fmi2SetReal)(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) }
+        self.call(|| unsafe { (self.api().fmi2SetReal)(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) })
     }
     pub fn get_real(&self, vr: &[u32]) -> (fmi2Status, Vec<f64>) {
         let mut v = vec![f64::NAN; vr.len()];
-        let s = unsafe { (self.api().fmi2GetReal)(self.c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
+        let s = self.call(|| unsafe { (self.api().fmi2GetReal)(self.c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) });
         (s, v)
     }
     pub fn set_integer(&self, vr: &[u32], v: &[i32]) -> fmi2Status {
         assert_eq!(vr.len(), v.len());
-        unsafe { (self.api().fmi2SetInteger)(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) }
+        self.call(|| unsafe { (self.api().fmi2SetInteger)(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) })
     }
     pub fn get_integer(&self, vr: &[u32]) -> (fmi2Status, Vec<i32>) {
         let mut v = vec![i32::MIN; vr.len()];
-        let s = unsafe { (self.api().fmi2GetInteger)(self.c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
+        let s = self.call(|| unsafe { (self.api().fmi2GetInteger)(self.c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) });
         (s, v)
     }
     /// Set Reals, asserting OK.
@@ -402,7 +444,7 @@ impl Inst {
         v[0]
     }
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
-        unsafe { (self.api().fmi2DoStep)(self.c, t, h, fmi2True) }
+        self.call(|| unsafe { (self.api().fmi2DoStep)(self.c, t, h, fmi2True) })
     }
     #[track_caller]
     pub fn step(&self, t: f64, h: f64) {
@@ -420,14 +462,14 @@ impl Inst {
 
     // ---- Model Exchange ----
     pub fn enter_event_mode(&self) -> fmi2Status {
-        unsafe { (self.api().fmi2EnterEventMode)(self.c) }
+        self.call(|| unsafe { (self.api().fmi2EnterEventMode)(self.c) })
     }
     pub fn enter_continuous_time_mode(&self) -> fmi2Status {
-        unsafe { (self.api().fmi2EnterContinuousTimeMode)(self.c) }
+        self.call(|| unsafe { (self.api().fmi2EnterContinuousTimeMode)(self.c) })
     }
     pub fn new_discrete_states(&self) -> (fmi2Status, fmi2EventInfo) {
         let mut info = fmi2EventInfo { newDiscreteStatesNeeded: 7, terminateSimulation: 7, nominalsOfContinuousStatesChanged: 7, valuesOfContinuousStatesChanged: 7, nextEventTimeDefined: 7, nextEventTime: f64::NAN };
-        let s = unsafe { (self.api().fmi2NewDiscreteStates)(self.c, &mut info) };
+        let s = self.call(|| unsafe { (self.api().fmi2NewDiscreteStates)(self.c, &mut info) });
         (s, info)
     }
     /// `fmi2NewDiscreteStates`, asserted OK and converged (newDiscreteStatesNeeded false);
@@ -444,19 +486,19 @@ impl Inst {
     }
     pub fn completed_integrator_step(&self) -> (fmi2Status, bool, bool) {
         let (mut enter, mut term) = (7, 7);
-        let s = unsafe { (self.api().fmi2CompletedIntegratorStep)(self.c, fmi2True, &mut enter, &mut term) };
+        let s = self.call(|| unsafe { (self.api().fmi2CompletedIntegratorStep)(self.c, fmi2True, &mut enter, &mut term) });
         (s, enter == fmi2True, term == fmi2True)
     }
     pub fn set_time(&self, t: f64) -> fmi2Status {
-        unsafe { (self.api().fmi2SetTime)(self.c, t) }
+        self.call(|| unsafe { (self.api().fmi2SetTime)(self.c, t) })
     }
     pub fn set_continuous_states(&self, x: &[f64]) -> fmi2Status {
-        unsafe { (self.api().fmi2SetContinuousStates)(self.c, x.as_ptr(), x.len()) }
+        self.call(|| unsafe { (self.api().fmi2SetContinuousStates)(self.c, x.as_ptr(), x.len()) })
     }
     /// `f` (one of the ME getters taking `(c, array, n)`) into a fresh NaN-filled array of `n`.
     pub fn get_array(&self, f: GetArray, n: usize) -> (fmi2Status, Vec<f64>) {
         let mut v = vec![f64::NAN; n];
-        let s = unsafe { f(self.c, v.as_mut_ptr(), n) };
+        let s = self.call(|| unsafe { f(self.c, v.as_mut_ptr(), n) });
         (s, v)
     }
     #[track_caller]
@@ -485,7 +527,7 @@ impl Inst {
         s
     }
     pub fn set_state(&self, s: fmi2FMUstate) -> fmi2Status {
-        unsafe { (self.api().fmi2SetFMUstate)(self.c, s) }
+        self.call(|| unsafe { (self.api().fmi2SetFMUstate)(self.c, s) })
     }
     pub fn free_state(&self, s: &mut fmi2FMUstate) -> fmi2Status {
         unsafe { (self.api().fmi2FreeFMUstate)(self.c, s) }
@@ -504,19 +546,19 @@ impl Inst {
     }
     /// `fmi2DeSerializeFMUstate` into `slot` (NULL: a new state).
     pub fn deserialize_into(&self, bytes: &[u8], slot: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { (self.api().fmi2DeSerializeFMUstate)(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), slot) }
+        self.call(|| unsafe { (self.api().fmi2DeSerializeFMUstate)(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), slot) })
     }
     pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
         let cs: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
         let ps: Vec<fmi2String> = cs.iter().map(|c| c.as_ptr()).collect();
-        unsafe {
+        self.call(|| unsafe {
             (self.api().fmi2SetDebugLogging)(
                 self.c,
                 on as fmi2Boolean,
                 ps.len(),
                 if ps.is_empty() { std::ptr::null() } else { ps.as_ptr() },
             )
-        }
+        })
     }
 }
 
@@ -714,14 +756,15 @@ pub mod fmi3 {
             // SAFETY: valid strings; the name (the environment) outlives the instance.
             let c = unsafe {
                 if me {
-                    (fmu.api.fmi3InstantiateModelExchange)(name.as_ptr(), fmu.token.as_ptr(), c"".as_ptr(), 0, 0, env, Some(log_message))
+                    (fmu.api.fmi3InstantiateModelExchange)(name.as_ptr(), fmu.token.as_ptr(), c"".as_ptr(), 0, 1, env, Some(log_message))
                 } else {
+                    // loggingOn = true: with it off an FMI 3.0 FMU logs nothing at all
                     (fmu.api.fmi3InstantiateCoSimulation)(
                         name.as_ptr(),
                         fmu.token.as_ptr(),
                         c"".as_ptr(),
                         0,
-                        0,
+                        1,
                         0,
                         0,
                         std::ptr::null(),
