@@ -226,16 +226,22 @@ def test_model_exchange_bad_states_and_derivatives(damper_fmu):
         log.clear()
         x = (ctypes.c_double * 2)(math.nan, 0.0)
         dx = (ctypes.c_double * 2)(-7.0, -7.0)
+        before = fmu.getFMUstate()
         exc = _fails(lambda: fmu.setContinuousStates(x, 2))
         assert exc.status == FMI2_ERROR
-        _check_log(log, "fmi2SetContinuousStates", r"`w`", r"\bnan\b")
+        _check_log(log, "fmi2SetContinuousStates", r"`w`", r"\bnan\b", r"now in the Error state")
+        # every fmi2Error leads to the Error state (FMI 2.0.4 3.2.3): the state before restores
+        fmu.setFMUstate(before)
+        fmu.freeFMUstate(before)
         fmu.setReal([vr["v_rel"], vr["u"]], [1.0, 1e307])
         log.clear()
         exc = _fails(lambda: fmu.getDerivatives(dx, 2))
         assert exc.status == FMI2_ERROR
         assert list(dx) == [-7.0, -7.0], "written on error"
         _check_log(log, "fmi2GetDerivatives", r"der\(E_dissipated\)", r"\binf\b", r"not finite")
-        fmu.terminate()
+        # in Error: fmi2Terminate is refused, fmi2Reset works
+        _fails(lambda: fmu.terminate())
+        fmu.reset()
     finally:
         fmu.freeInstance()
         shutil.rmtree(unzip, ignore_errors=True)

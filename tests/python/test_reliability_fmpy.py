@@ -131,6 +131,11 @@ def _coupled(damper_fmu, car_fmu, steps: int, hostile: bool) -> list[float]:
                     lambda: c.fmu.doStep(t, -1e-3),             # negative step
                     lambda: d.fmu.deSerializeFMUstate(b"RSFMU2ST" + b"\0" * 40),
                 ):
+                    # every fmi2Error leads to the Error state (FMI 2.0.4 4.2.4); apart from the
+                    # state word the simulation state must be byte-identical, and fmi2SetFMUstate
+                    # of the state before goes on
+                    states = [(x, x.fmu.getFMUstate()) for x in (d, c)]
+                    before = [x.fmu.serializeFMUstate(st) for x, st in states]
                     try:
                         call()
                     except FMICallException as e:
@@ -138,6 +143,15 @@ def _coupled(damper_fmu, car_fmu, steps: int, hostile: bool) -> list[float]:
                         rejected += 1
                     else:
                         raise AssertionError("a bad call was accepted")
+                    for (x, st), b in zip(states, before):
+                        now = x.fmu.getFMUstate()
+                        a = x.fmu.serializeFMUstate(now)
+                        x.fmu.freeFMUstate(now)
+                        rest_a, word = _split_state_word(a)
+                        assert rest_a == _split_state_word(b)[0], "a rejected call changed the simulation state"
+                        assert word in (_split_state_word(b)[1], ERROR_STATE_WORD), word
+                        x.fmu.setFMUstate(st)
+                        x.fmu.freeFMUstate(st)
             v = c.get(["v_rel"])[0]
             d.set_inputs({"v_rel": v})
             f = d.get(["F"])[0]
@@ -153,6 +167,21 @@ def _coupled(damper_fmu, car_fmu, steps: int, hostile: bool) -> list[float]:
     finally:
         d.close()
         c.close()
+
+
+#: FmuState::Error in the FMU-state bytes (fmi2-export/src/state.rs, appended-only order)
+ERROR_STATE_WORD = 6
+
+
+def _split_state_word(b: bytes) -> tuple[bytes, int]:
+    """Serialized FMU-state bytes without the state-machine word and the checksum, and that
+    word (the layout of fmi2-export/src/snapshot.rs: magic 8, version 4, identifier and GUID
+    2+n each, payload length 8; payload: interface u32, event time f64, state u32, ...)."""
+    at = 12
+    for _ in range(2):
+        at += 2 + int.from_bytes(b[at:at + 2], "little")
+    word = at + 8 + 4 + 8
+    return b[:word] + b[word + 4:-8], int.from_bytes(b[word:word + 4], "little")
 
 
 def test_rejected_calls_change_nothing_in_a_coupled_run(damper_fmu, car_fmu):
