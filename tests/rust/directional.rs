@@ -316,7 +316,11 @@ fn bad_arguments_are_rejected_with_a_message() {
         // before initialization: not allowed in Instantiated
         let s = call(&[output.value_reference], &[input.value_reference], &[1.0]);
         i.log.expect_error(s, "Instantiated", &[fname, "Instantiated"]);
+        // every fmi2Error leads to the Error state (FMI 2.0.4 4.2.4), where this function is
+        // still allowed (for debugging) and checks its arguments as before; fmi2Reset restarts
+        i.log.expect_ok(i.reset(), "fmi2Reset after the error");
         i.init(0.0, None);
+        let initialized = i.get_state();
         let s = call(&[n + 3], &[input.value_reference], &[1.0]);
         i.log.expect_error(s, "unknown vr", &[fname, "vUnknown_ref[0]", &format!("{}", n + 3)]);
         let s = call(&[output.value_reference], &[input.value_reference, 4_000_000_000], &[1.0, 1.0]);
@@ -358,9 +362,11 @@ fn bad_arguments_are_rejected_with_a_message() {
         // empty calls are fine (NULL with length 0)
         let s = unsafe { (a.fmi2GetDirectionalDerivative)(i.c, null(), 0, null(), 0, null(), null_mut()) };
         i.log.expect_ok(s, "empty call");
-        // still usable: a valid call and a step
+        // in Error a valid call still answers; after fmi2SetFMUstate of the initialized state a
+        // step works
         let v = directional(&i, &[output.value_reference], &[input.value_reference], &[1.0]);
         assert!(v[0].is_finite());
+        i.log.expect_ok(i.set_state(initialized), "fmi2SetFMUstate");
         i.step(0.0, 1e-3);
     }
 }

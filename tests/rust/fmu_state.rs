@@ -213,7 +213,7 @@ fn corrupted_serialized_states_are_rejected_and_change_nothing() {
             o.serialize(o.get_state())
         };
         // The victim sits at another time, with an FMU state of its own.
-        let victim = Inst::new(fmu, "corrupt-victim");
+        let victim = Inst::new(fmu, "corrupt-victim").recovering();
         victim.init(0.0, None);
         run_raw(name, &victim, 0, 50);
         let mut existing = victim.get_state();
@@ -277,8 +277,8 @@ fn corrupted_serialized_states_are_rejected_and_change_nothing() {
 fn foreign_and_freed_fmu_state_pointers_are_rejected() {
     for name in names() {
         let fmu = raw::load(name);
-        let a = Inst::new(fmu, "ptr-a");
-        let b = Inst::new(fmu, "ptr-b");
+        let a = Inst::new(fmu, "ptr-a").recovering();
+        let b = Inst::new(fmu, "ptr-b").recovering();
         a.init(0.0, None);
         b.init(0.0, None);
         run_raw(name, &a, 0, 10);
@@ -287,7 +287,7 @@ fn foreign_and_freed_fmu_state_pointers_are_rejected() {
         let out_b = b.reals(&outputs(name));
         b.log.expect_error(b.set_state(sa), "fmi2SetFMUstate(state of another instance)", &["fmi2SetFMUstate", "FMUstate"]);
         let mut n = 0usize;
-        let s = unsafe { (b.api().fmi2SerializedFMUstateSize)(b.c, sa, &mut n) };
+        let s = b.call(|| unsafe { (b.api().fmi2SerializedFMUstateSize)(b.c, sa, &mut n) });
         b.log.expect_error(s, "fmi2SerializedFMUstateSize(state of another instance)", &["fmi2SerializedFMUstateSize", "FMUstate"]);
         let mut sa_copy = sa;
         b.log.expect_error(b.free_state(&mut sa_copy), "fmi2FreeFMUstate(state of another instance)", &["fmi2FreeFMUstate", "FMUstate"]);

@@ -20,7 +20,7 @@ mod rcommon;
 
 use integration_tests::fmi2_export::types::*;
 use integration_tests::drive::drive;
-use rcommon::{Fnv, Slave, SplitMix, figure, lib, vr};
+use rcommon::{ERROR_STATE_WORD, Fnv, Slave, SplitMix, figure, lib, split_state_word, vr};
 use std::ptr::null_mut;
 
 /// Every FMU of fmus.txt.
@@ -198,9 +198,12 @@ impl Victim {
         }
     }
 
-    /// The instance and its existing state are unchanged.
+    /// The instance and its existing state are unchanged, but for the instance's state-machine
+    /// word: every fmi2Error leads to the Error state (FMI 2.0.4 4.2.4, docs/design.md).
     fn unchanged(&self) {
-        assert_eq!(self.s.state_bytes(), self.own_bytes, "{}: the instance changed", self.s.lib.name);
+        let (now, word) = split_state_word(&self.s.state_bytes());
+        assert_eq!(now, split_state_word(&self.own_bytes).0, "{}: the instance changed", self.s.lib.name);
+        assert_eq!(word, ERROR_STATE_WORD, "{}: not in the Error state after rejections", self.s.lib.name);
         assert_eq!(self.s.serialize(self.existing), self.existing_bytes, "{}: the existing state changed", self.s.lib.name);
     }
 }

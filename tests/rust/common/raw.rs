@@ -346,7 +346,7 @@ impl Inst {
 
     /// `f` (one FMI call), with the recovery of [`Inst::recovering`] when it is on.
     #[track_caller]
-    fn call(&self, f: impl FnOnce() -> fmi2Status) -> fmi2Status {
+    pub fn call(&self, f: impl FnOnce() -> fmi2Status) -> fmi2Status {
         if !self.recover.get() {
             return f();
         }
@@ -530,7 +530,7 @@ impl Inst {
         self.call(|| unsafe { (self.api().fmi2SetFMUstate)(self.c, s) })
     }
     pub fn free_state(&self, s: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { (self.api().fmi2FreeFMUstate)(self.c, s) }
+        self.call(|| unsafe { (self.api().fmi2FreeFMUstate)(self.c, s) })
     }
     /// Serialize, asserting OK.
     #[track_caller]
