@@ -375,15 +375,16 @@ fn bad_arguments_are_rejected_with_a_message() {
 /// has dP/du = 2u/R_coil = inf at u = 1e308, R_coil = 0.5.
 #[test]
 fn non_finite_partials_are_errors() {
-    let i = Inst::new(raw::load("mr_damper"), "dd-inf");
+    // each fmi2Error leads to Error; the state before it is restored (Inst::recovering)
+    let i = Inst::new(raw::load("mr_damper"), "dd-inf").recovering();
     i.init_with(0.0, None, |i| i.set(&[damper::R_COIL()], &[0.5]));
     i.set(&[damper::U()], &[1e308]);
     let mut out = [0.0];
-    let s = unsafe { (i.api().fmi2GetDirectionalDerivative)(i.c, [damper::P_COIL()].as_ptr(), 1, [damper::U()].as_ptr(), 1, [1.0].as_ptr(), out.as_mut_ptr()) };
+    let s = i.call(|| unsafe { (i.api().fmi2GetDirectionalDerivative)(i.c, [damper::P_COIL()].as_ptr(), 1, [damper::U()].as_ptr(), 1, [1.0].as_ptr(), out.as_mut_ptr()) });
     i.log.expect_error(s, "overflowing partial", &["fmi2GetDirectionalDerivative", "`P_coil`", "`u`", "inf"]);
     // a finite partial times a huge seed overflows the product
     i.set(&[damper::U()], &[1e300]);
-    let s = unsafe { (i.api().fmi2GetDirectionalDerivative)(i.c, [damper::P_COIL()].as_ptr(), 1, [damper::U()].as_ptr(), 1, [1e300].as_ptr(), out.as_mut_ptr()) };
+    let s = i.call(|| unsafe { (i.api().fmi2GetDirectionalDerivative)(i.c, [damper::P_COIL()].as_ptr(), 1, [damper::U()].as_ptr(), 1, [1e300].as_ptr(), out.as_mut_ptr()) });
     i.log.expect_error(s, "overflowing product", &["fmi2GetDirectionalDerivative", "dvUnknown[0]", "`P_coil`", "inf"]);
 }
 
@@ -435,12 +436,13 @@ fn me_jacobians_match_finite_differences() {
 #[test]
 fn me_knowns_are_states_and_inputs() {
     let fmu = raw::load("mr_damper");
-    let i = Inst::model_exchange(fmu, "dd-me-bad");
+    // each fmi2Error leads to Error; the state before it is restored (Inst::recovering)
+    let i = Inst::model_exchange(fmu, "dd-me-bad").recovering();
     let a = i.api();
     let call = |u: &[u32], k: &[u32]| {
         let mut out = vec![0.0; u.len()];
         let seed = vec![1.0; k.len()];
-        unsafe { (a.fmi2GetDirectionalDerivative)(i.c, u.as_ptr(), u.len(), k.as_ptr(), k.len(), seed.as_ptr(), out.as_mut_ptr()) }
+        i.call(|| unsafe { (a.fmi2GetDirectionalDerivative)(i.c, u.as_ptr(), u.len(), k.as_ptr(), k.len(), seed.as_ptr(), out.as_mut_ptr()) })
     };
     let der_w = vr::vr("mr_damper", "der(w)");
     let s = call(&[der_w], &[damper::W()]);
@@ -462,7 +464,7 @@ fn me_knowns_are_states_and_inputs() {
     let s = call(&[damper::V_REL()], &[damper::W()]);
     i.log.expect_error(s, "input as unknown", &["fmi2GetDirectionalDerivative", "`v_rel`", "input"]);
     let mut out = [0.0];
-    let s = unsafe { (a.fmi2GetDirectionalDerivative)(i.c, [der_w].as_ptr(), 1, [damper::W()].as_ptr(), 1, [f64::NAN].as_ptr(), out.as_mut_ptr()) };
+    let s = i.call(|| unsafe { (a.fmi2GetDirectionalDerivative)(i.c, [der_w].as_ptr(), 1, [damper::W()].as_ptr(), 1, [f64::NAN].as_ptr(), out.as_mut_ptr()) });
     i.log.expect_error(s, "NaN seed", &["fmi2GetDirectionalDerivative", "dvKnown[0]", "NaN", "`w`"]);
     i.log.expect_ok(i.terminate(), "terminate");
     i.log.expect_ok(call(&[der_w], &[damper::W()]), "Terminated");

@@ -207,9 +207,16 @@ impl Table {
         let (mut refused, mut odd) = (Vec::new(), Vec::new());
         for v in &outs {
             let mut y = [f64::NAN];
+            let mut before = s.get_state();
             let from = s.rec.len();
             let st = s.get_reals(&[v.value_reference], &mut y);
             let errs = s.rec.errors_since(from);
+            if st == fmi2Error {
+                // the refusal put the instance in the Error state (FMI 2.0.4 4.2.4); the step
+                // below is judged from the state before it
+                s.set_state(before);
+            }
+            s.free_state(&mut before);
             if st == fmi2OK {
                 if !y[0].is_finite() {
                     odd.push(format!("{} = {} (with fmi2OK)", v.name, y[0]));
