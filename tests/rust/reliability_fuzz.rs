@@ -347,6 +347,9 @@ mod fmi3_mirror {
         SetStates(f64),
         Completed,
         Fmi3Only(u8),
+        /// fmi2SetFMUstate / fmi3SetFMUState of the states taken just before the latest call
+        /// that both refused: back from Error / Terminated to where the sequence was.
+        Restore,
     }
 
     fn value() -> impl Strategy<Value = f64> {
@@ -368,7 +371,8 @@ mod fmi3_mirror {
             2 => Just(Op::ExitInit),
             1 => Just(Op::Terminate),
             1 => Just(Op::Reset),
-            6 => prop_oneof![4 => Just(1e-3), 1 => Just(0.0), 1 => Just(-1e-3), 1 => Just(f64::NAN), 1 => Just(0.05)].prop_map(Op::Step),
+            // steps weigh more since every refusal (Error / Terminated) needs a Restore first
+            10 => prop_oneof![4 => Just(1e-3), 1 => Just(0.0), 1 => Just(-1e-3), 1 => Just(f64::NAN), 1 => Just(0.05)].prop_map(Op::Step),
             1 => Just(Op::GetState),
             1 => Just(Op::SetState),
             1 => Just(Op::Serialize),
@@ -380,6 +384,7 @@ mod fmi3_mirror {
             2 => prop_oneof![Just(1.0), Just(1.01), Just(f64::NAN)].prop_map(Op::SetStates),
             1 => Just(Op::Completed),
             1 => (0..5u8).prop_map(Op::Fmi3Only),
+            10 => Just(Op::Restore),
         ]
     }
 
@@ -394,6 +399,10 @@ mod fmi3_mirror {
         s3: *mut std::os::raw::c_void,
         t: f64,
         t_state: f64,
+        /// the states (and time) just before the latest call both refused, for `Op::Restore`
+        undo: Option<(fmi2FMUstate, *mut std::os::raw::c_void, f64)>,
+        /// calls applied so far (3 of 4 refusals are undone at once, see `apply`)
+        n_ops: usize,
         /// (accepted, rejected) calls, and accepted steps or time advances
         counts: [usize; 3],
     }
@@ -419,7 +428,35 @@ mod fmi3_mirror {
             let settable = vars.iter().filter(|v| v.base_type == "Real" && matches!(v.causality.as_str(), "input" | "parameter")).map(|v| v.value_reference).collect();
             let integers = vars.iter().filter(|v| v.base_type == "Integer").map(|v| v.value_reference).collect();
             let nx = fmu3.model_description.matches("<ContinuousStateDerivative ").count();
-            Pair { f2, f3, reals, settable, integers, nx, s2: std::ptr::null_mut(), s3: std::ptr::null_mut(), t: 0.0, t_state: 0.0, counts: [0; 3] }
+            Pair { f2, f3, reals, settable, integers, nx, s2: std::ptr::null_mut(), s3: std::ptr::null_mut(), t: 0.0, t_state: 0.0, undo: None, n_ops: 0, counts: [0; 3] }
+        }
+
+        /// Every Real of the FMI 2.0 twin, read without disturbing it: a refused read (e.g. in
+        /// Instantiated) puts an instance in Error, so the state before the read is restored.
+        fn read2(&self) -> (u32, Vec<f64>) {
+            let mut st: fmi2FMUstate = std::ptr::null_mut();
+            assert_eq!(self.f2.get_state_into(&mut st), 0, "fmi2GetFMUstate for a read");
+            let r = self.f2.get_real(&self.reals);
+            if r.0 != 0 {
+                assert_eq!(self.f2.set_state(st), 0, "fmi2SetFMUstate after a refused read");
+            }
+            self.f2.free_state(&mut st);
+            r
+        }
+
+        /// The same for the FMI 3.0 instance (a refused read terminates it).
+        fn read3(&self) -> (u32, Vec<f64>) {
+            let a3 = self.f3.api();
+            let mut st: *mut std::os::raw::c_void = std::ptr::null_mut();
+            unsafe {
+                assert_eq!((a3.fmi3GetFMUState)(self.f3.c, &mut st), 0, "fmi3GetFMUState for a read");
+                let r = self.f3.get_f64(&self.reals);
+                if r.0 != 0 {
+                    assert_eq!((a3.fmi3SetFMUState)(self.f3.c, st), 0, "fmi3SetFMUState after a refused read");
+                }
+                (a3.fmi3FreeFMUState)(self.f3.c, &mut st);
+                r
+            }
         }
 
         /// Apply `op` to both; `Err` on a broken invariant.
@@ -427,7 +464,14 @@ mod fmi3_mirror {
             let a3 = self.f3.api();
             let a2 = self.f2.api();
             let (c2, c3) = (self.f2.c, self.f3.c);
-            let before = self.f3.get_f64(&self.reals);
+            let before = self.read3();
+            let mut pre2: fmi2FMUstate = std::ptr::null_mut();
+            let mut pre3: *mut std::os::raw::c_void = std::ptr::null_mut();
+            let t_pre = self.t;
+            unsafe {
+                self.f2.get_state_into(&mut pre2);
+                (a3.fmi3GetFMUState)(c3, &mut pre3);
+            }
             let (s2, s3): (u32, u32) = unsafe {
                 match *op {
                     Op::SetReal(i, v) => {
@@ -500,7 +544,15 @@ mod fmi3_mirror {
                         let (u, k) = ([self.reals[u % self.reals.len()]], [self.reals[k % self.reals.len()]]);
                         let mut d2 = [0.0];
                         let s2 = (a2.fmi2GetDirectionalDerivative)(c2, u.as_ptr(), 1, k.as_ptr(), 1, [1.0].as_ptr(), d2.as_mut_ptr());
+                        // two FMI 3.0 calls for one FMI 2.0 call: a refused first one would
+                        // terminate the instance before the second, so its state is restored
+                        let mut st: *mut std::os::raw::c_void = std::ptr::null_mut();
+                        (a3.fmi3GetFMUState)(c3, &mut st);
                         let (s3, d3) = self.f3.directional(false, &u, &k, &[1.0], 1);
+                        if s3 != 0 {
+                            (a3.fmi3SetFMUState)(c3, st);
+                        }
+                        (a3.fmi3FreeFMUState)(c3, &mut st);
                         let (sa, da) = self.f3.directional(true, &u, &k, &[1.0], 1);
                         if sa != s3 || (s3 == 0 && (d3[0].to_bits() != d2[0].to_bits() || da[0].to_bits() != d3[0].to_bits())) {
                             return Err(format!("derivative of {u:?} by {k:?}: FMI 2.0 {s2} {d2:?}, directional {s3} {d3:?}, adjoint {sa} {da:?}"));
@@ -519,7 +571,14 @@ mod fmi3_mirror {
                         r
                     }
                     Op::SetStates(f) => {
+                        // read without disturbing the twin (a refusal would put it in Error)
+                        let mut st: fmi2FMUstate = std::ptr::null_mut();
+                        self.f2.get_state_into(&mut st);
                         let (s, x) = self.f2.get_array(a2.fmi2GetContinuousStates, self.nx);
+                        if s != 0 {
+                            self.f2.set_state(st);
+                        }
+                        self.f2.free_state(&mut st);
                         if s != 0 {
                             return Ok(());
                         }
@@ -530,6 +589,20 @@ mod fmi3_mirror {
                         let (mut e, mut t) = (9u8, 9u8);
                         (self.f2.completed_integrator_step().0, (a3.fmi3CompletedIntegratorStep)(c3, 1, &mut e, &mut t))
                     }
+                    Op::Restore => {
+                        let Some((u2, u3, t)) = self.undo else {
+                            unsafe {
+                                self.f2.free_state(&mut pre2);
+                                (a3.fmi3FreeFMUState)(c3, &mut pre3);
+                            }
+                            return Ok(());
+                        };
+                        let r = (self.f2.set_state(u2), (a3.fmi3SetFMUState)(c3, u3));
+                        if r == (0, 0) {
+                            self.t = t;
+                        }
+                        r
+                    }
                     Op::Fmi3Only(k) => {
                         let vr = [0u32];
                         let s = match k {
@@ -539,8 +612,10 @@ mod fmi3_mirror {
                             3 => (a3.fmi3EvaluateDiscreteStates)(c3),
                             _ => (a3.fmi3EnterStepMode)(c3),
                         };
-                        let after = self.f3.get_f64(&self.reals);
-                        if s != 3 || after.0 != before.0 || after.1.iter().zip(&before.1).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                        let after = self.read3();
+                        // readable before: the same bits after (the call terminated the instance,
+                        // where values stay readable; before initialization they become readable)
+                        if s != 3 || (before.0 == 0 && (after.0 != 0 || after.1.iter().zip(&before.1).any(|(a, b)| a.to_bits() != b.to_bits()))) {
                             return Err(format!("FMI 3.0-only call {k}: status {s}, values changed or readable differently"));
                         }
                         // the FMI 2.0 twin gets an fmi2Error too (fmi2CancelStep: allowed in no
@@ -550,20 +625,48 @@ mod fmi3_mirror {
                 }
             };
             self.f2.log.new_messages();
-            for m in self.f3.log.new_messages() {
+            let m3 = self.f3.log.new_messages();
+            let last3 = m3.iter().rev().find(|m| m.level == log::Level::Error).map(|m| m.message.clone()).unwrap_or_default();
+            for m in m3 {
                 if m.level == log::Level::Error && (!m.message.starts_with("fmi3") || m.message.contains("fmi2") || m.message.contains("FMI 2.0")) {
                     return Err(format!("FMI 3.0 error message not in FMI 3.0 terms: {}", m.message));
                 }
             }
             if status_of(s2) != status_of(s3) {
-                return Err(format!("{op:?}: FMI 2.0 status {s2}, FMI 3.0 status {s3}"));
+                return Err(format!("{op:?}: FMI 2.0 status {s2}, FMI 3.0 status {s3} ({last3:?})"));
+            }
+            // After a call both refused, both instances are out of the simulation (FMI 2.0 Error,
+            // FMI 3.0 Terminated). Three refusals of four are undone at once (fmi2SetFMUstate /
+            // fmi3SetFMUState of the states before, both must accept), so the sequences reach
+            // deep into the simulation; the fourth leaves them there for the calls that follow
+            // (and Op::Restore) to exercise Error / Terminated.
+            self.n_ops += 1;
+            unsafe {
+                if s3 != 0 && !matches!(op, Op::Restore) && self.n_ops % 4 != 0 {
+                    let r = (self.f2.set_state(pre2), (a3.fmi3SetFMUState)(c3, pre3));
+                    if r != (0, 0) {
+                        return Err(format!("after {op:?}: fmi2SetFMUstate / fmi3SetFMUState of the states before returned {r:?}"));
+                    }
+                    self.t = t_pre;
+                    self.f2.free_state(&mut pre2);
+                    (a3.fmi3FreeFMUState)(c3, &mut pre3);
+                } else if s3 != 0 && !matches!(op, Op::Restore) {
+                    if let Some((mut u2, mut u3, _)) = self.undo.take() {
+                        self.f2.free_state(&mut u2);
+                        (a3.fmi3FreeFMUState)(c3, &mut u3);
+                    }
+                    self.undo = Some((pre2, pre3, t_pre));
+                } else {
+                    self.f2.free_state(&mut pre2);
+                    (a3.fmi3FreeFMUState)(c3, &mut pre3);
+                }
             }
             self.counts[if s3 == 0 { 0 } else { 1 }] += 1;
             if s3 == 0 && matches!(op, Op::Step(_) | Op::SetTime(_)) {
                 self.counts[2] += 1;
             }
-            let (g2, v2) = self.f2.get_real(&self.reals);
-            let (g3, v3) = self.f3.get_f64(&self.reals);
+            let (g2, v2) = self.read2();
+            let (g3, v3) = self.read3();
             if g2 != g3 || (g2 == 0 && v2.iter().zip(&v3).any(|(a, b)| a.to_bits() != b.to_bits())) {
                 return Err(format!("after {op:?}: FMI 2.0 reads {g2} {v2:?}, FMI 3.0 reads {g3} {v3:?}"));
             }
@@ -579,6 +682,10 @@ mod fmi3_mirror {
                 }
                 if !self.s3.is_null() {
                     (self.f3.api().fmi3FreeFMUState)(self.f3.c, &mut self.s3);
+                }
+                if let Some((mut u2, mut u3, _)) = self.undo.take() {
+                    self.f2.free_state(&mut u2);
+                    (self.f3.api().fmi3FreeFMUState)(self.f3.c, &mut u3);
                 }
             }
         }

@@ -1171,6 +1171,13 @@ impl<'a> Harness<'a> {
                     return self.fail(format!("{func} was refused ({first_reason:?}) but changed the instance's state"));
                 }
                 out = Out::Broken;
+            } else if out == Out::Rejected && want == Want::OkOrBroken {
+                // a failed step that left the simulation state as it was: Broken when it says
+                // so (the step's own failure message); a logger-less instance cannot tell
+                if logs && !first_reason.contains(" failed: ") {
+                    return self.fail(format!("{func} in state {}: a valid call was rejected: {first_reason:?}", st0.name()));
+                }
+                out = Out::Broken;
             }
             self.slots[s].st = to;
         }
