@@ -1004,6 +1004,8 @@ pub struct Harness<'a> {
     /// Where a violation happened: the call index, for the message.
     at: usize,
     pub trace: bool,
+    /// fmi2Error answers that moved an instance to Error so far (3 of 4 are undone, `checked`).
+    to_error: usize,
 }
 
 type R<T> = Result<T, String>;
@@ -1014,7 +1016,7 @@ fn cstr_ptr(c: &Option<CString>) -> fmi2String {
 
 impl<'a> Harness<'a> {
     pub fn new(ctx: &'a Ctx) -> Harness<'a> {
-        Harness { ctx, slots: [Slot::empty(), Slot::empty()], pool: vec![ctx.seed.clone(), ctx.me_seed.clone()], stats: Stats::default(), at: 0, trace: false }
+        Harness { ctx, slots: [Slot::empty(), Slot::empty()], pool: vec![ctx.seed.clone(), ctx.me_seed.clone()], stats: Stats::default(), at: 0, trace: false, to_error: 0 }
     }
 
     fn api(&self) -> &'static integration_tests::raw::Api {
@@ -1213,7 +1215,39 @@ impl<'a> Harness<'a> {
         if !v.is_empty() {
             return self.fail(format!("{func}: logger contract violated: {v:?}"));
         }
+        // Every fmi2Error moved the instance to Error. Three of four such answers are undone at
+        // once (the state before the call, deserialized and set: fmi2SetFMUstate is allowed in
+        // Error and must restore), so the sequences still reach deep into the simulation; the
+        // fourth leaves the instance in Error for the calls that follow.
+        if status == fmi2Error && self.slots[s].st != st0 {
+            self.to_error += 1;
+            if self.to_error % 4 != 0 {
+                self.restore_bytes(s, before.as_deref().unwrap_or_default(), st0)?;
+            }
+        }
         Ok(out)
+    }
+
+    /// Put slot `s` back into the simulation state `bytes` (state-machine state `st`).
+    fn restore_bytes(&mut self, s: usize, bytes: &[u8], st: St) -> R<()> {
+        let api = self.api();
+        let c = self.slots[s].c;
+        let mut p: fmi2FMUstate = std::ptr::null_mut();
+        self.stats.check_calls += 3;
+        unsafe {
+            if (api.fmi2DeSerializeFMUstate)(c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut p) != fmi2OK {
+                // the state before holds values a deserialization refuses (a state restored from
+                // crafted bytes, say): no undo, the instance stays in Error
+                return Ok(());
+            }
+            let r = (api.fmi2SetFMUstate)(c, p);
+            (api.fmi2FreeFMUstate)(c, &mut p);
+            if r != fmi2OK {
+                return self.fail(format!("undo: fmi2SetFMUstate in Error returned {}", status_name(r)));
+            }
+        }
+        self.slots[s].st = st;
+        Ok(())
     }
 
     fn count(&mut self, func: &str, state: &str, status: fmi2Status, reason: &str) {
