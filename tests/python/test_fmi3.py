@@ -242,7 +242,9 @@ def test_fmu_state_round_trip_is_bitwise_and_matches_fmi2(model, tmp_path):
         fmu.deserializeFMUState(f2.serializeFMUState(f2.getFMUState()))
     fmu.freeFMUState(state)
     fmu.freeFMUState(restored)
-    fmu.terminate()
+    # the refusal terminated the FMI 3.0 instance (2.3.1), so fmi3Terminate is not allowed now
+    with pytest.raises(Exception, match="fmi3Terminate"):
+        fmu.terminate()
     fmu.freeInstance()
     f2.terminate()
     f2.freeInstance()
@@ -494,10 +496,16 @@ def test_logging_off_means_no_log_message_call(model, tmp_path):
     before = len(log2.records)
     with pytest.raises(Exception):
         fmu.setFloat64([n + 5], [1.0])
+    with pytest.raises(Exception):
+        fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=STEP)
+    assert log2.records[before:] == [], f"logMessage called after fmi3SetDebugLogging(false, 0, NULL): {log2.records[before:]}"
+    # fmi3Reset: "the same state as if fmi3Instantiate would have been called", loggingOn = true
     fmu.reset()
+    assert any("fmi3Reset" in m for _, _, m in log2.records[before:]), log2.records[before:]
+    fmu.fmi3SetDebugLogging(fmu.component, False, 0, None)
     fmu.enterInitializationMode(startTime=0.0)
     fmu.exitInitializationMode()
-    assert log2.records[before:] == [], f"logMessage called after fmi3SetDebugLogging(false, 0, NULL): {log2.records[before:]}"
+    before = len(log2.records)
     fmu.setDebugLogging(True, ["logStatusError"])
     with pytest.raises(Exception):
         fmu.setFloat64([n + 5], [1.0])
