@@ -166,15 +166,15 @@ fn wrong_base_types_are_rejected() {
     let s = d.set_integer(&[damper::V_REL()], &[1]);
     d.log.expect_error(s, "fmi2SetInteger(v_rel)", &["fmi2SetInteger", "v_rel"]);
     let mut b = [0 as fmi2Boolean];
-    let s = unsafe { (d.api().fmi2GetBoolean)(d.c, [damper::V_REL()].as_ptr(), 1, b.as_mut_ptr()) };
+    let s = d.call(|| unsafe { (d.api().fmi2GetBoolean)(d.c, [damper::V_REL()].as_ptr(), 1, b.as_mut_ptr()) });
     d.log.expect_error(s, "fmi2GetBoolean(v_rel)", &["fmi2GetBoolean", "v_rel"]);
-    let s = unsafe { (d.api().fmi2SetBoolean)(d.c, [damper::U()].as_ptr(), 1, [1].as_ptr()) };
+    let s = d.call(|| unsafe { (d.api().fmi2SetBoolean)(d.c, [damper::U()].as_ptr(), 1, [1].as_ptr()) });
     d.log.expect_error(s, "fmi2SetBoolean(u)", &["fmi2SetBoolean", "u"]);
     // There are no String variables.
     let mut sv = [null::<fmi2Char>()];
-    let s = unsafe { (d.api().fmi2GetString)(d.c, [0u32].as_ptr(), 1, sv.as_mut_ptr()) };
+    let s = d.call(|| unsafe { (d.api().fmi2GetString)(d.c, [0u32].as_ptr(), 1, sv.as_mut_ptr()) });
     d.log.expect_error(s, "fmi2GetString(0)", &["fmi2GetString", "0"]);
-    let s = unsafe { (d.api().fmi2SetString)(d.c, [0u32].as_ptr(), 1, [c"x".as_ptr()].as_ptr()) };
+    let s = d.call(|| unsafe { (d.api().fmi2SetString)(d.c, [0u32].as_ptr(), 1, [c"x".as_ptr()].as_ptr()) });
     d.log.expect_error(s, "fmi2SetString(0)", &["fmi2SetString", "0"]);
     still_usable(&d);
 
@@ -204,7 +204,7 @@ fn non_finite_inputs_are_rejected() {
         still_usable(&i);
     }
     // Non-finite parameters too (in Initialization Mode).
-    let i = Inst::new(damper_fmu(), "nonfinite-param");
+    let i = Inst::new(damper_fmu(), "nonfinite-param").recovering();
     i.log.expect_ok(i.setup(0.0, None), "setup");
     i.log.expect_ok(i.enter_init(), "enter");
     let s = i.set_real(&[damper::K_D()], &[f64::NAN]);
@@ -281,7 +281,7 @@ fn damper_parameters_out_of_range_are_rejected() {
 fn quarter_car_parameters_out_of_range_are_rejected() {
     check_ranges(car_fmu(), CAR_RANGES, true);
     // The Integer parameter `road` (0..=3).
-    let i = Inst::new(car_fmu(), "road-range");
+    let i = Inst::new(car_fmu(), "road-range").recovering();
     i.log.expect_ok(i.setup(0.0, None), "setup");
     i.log.expect_ok(i.enter_init(), "enter");
     let road0 = i.integer(car::ROAD());
@@ -300,7 +300,7 @@ fn quarter_car_parameters_out_of_range_are_rejected() {
 
 #[test]
 fn a_rejected_multi_set_changes_nothing() {
-    let i = Inst::new(damper_fmu(), "atomic");
+    let i = Inst::new(damper_fmu(), "atomic").recovering();
     i.log.expect_ok(i.setup(0.0, None), "setup");
     i.log.expect_ok(i.enter_init(), "enter");
     let s = i.set_real(&[damper::K_D(), damper::RHO(), damper::W_START()], &[100.0, -1.0, 0.5]);
@@ -430,7 +430,7 @@ fn wrong_call_order_is_rejected_and_the_instance_stays_usable() {
         i.log.expect_error(i.exit_init(), "fmi2ExitInitializationMode in Instantiated", &["fmi2ExitInitializationMode", "Instantiated"]);
         i.log.expect_error(i.terminate(), "fmi2Terminate in Instantiated", &["fmi2Terminate", "Instantiated"]);
         let mut t = 0.0;
-        let s = unsafe { (i.api().fmi2GetRealStatus)(i.c, fmi2LastSuccessfulTime, &mut t) };
+        let s = i.call(|| unsafe { (i.api().fmi2GetRealStatus)(i.c, fmi2LastSuccessfulTime, &mut t) });
         i.log.expect_error(s, "fmi2GetRealStatus in Instantiated", &["fmi2GetRealStatus", "Instantiated"]);
         // Initialization Mode
         i.log.expect_ok(i.setup(0.0, None), "setup");
@@ -444,7 +444,7 @@ fn wrong_call_order_is_rejected_and_the_instance_stays_usable() {
         i.log.expect_error(i.exit_init(), "fmi2ExitInitializationMode twice", &["fmi2ExitInitializationMode", "StepComplete"]);
         i.log.expect_error(i.enter_init(), "fmi2EnterInitializationMode after init", &["fmi2EnterInitializationMode", "StepComplete"]);
         i.log.expect_error(i.setup(0.0, None), "fmi2SetupExperiment after init", &["fmi2SetupExperiment", "StepComplete"]);
-        let s = unsafe { (i.api().fmi2CancelStep)(i.c) };
+        let s = i.call(|| unsafe { (i.api().fmi2CancelStep)(i.c) });
         i.log.expect_error(s, "fmi2CancelStep without a pending step", &["fmi2CancelStep"]);
         i.step(0.0, 1e-3);
         i.step(1e-3, 1e-3);
@@ -535,10 +535,10 @@ fn steps_beyond_stop_time_are_rejected() {
         i.log.expect_ok(i.terminate(), "terminate at stopTime");
     }
     // Inconsistent experiments.
-    let i = Inst::new(damper_fmu(), "bad-experiment");
+    let i = Inst::new(damper_fmu(), "bad-experiment").recovering();
     i.log.expect_error(i.setup(1.0, Some(0.5)), "stopTime < startTime", &["fmi2SetupExperiment", "stopTime", "0.5"]);
     i.log.expect_error(i.setup(f64::NAN, None), "startTime = NaN", &["fmi2SetupExperiment", "startTime", "NaN"]);
-    let s = unsafe { (i.api().fmi2SetupExperiment)(i.c, fmi2True, -1.0, 0.0, fmi2False, 0.0) };
+    let s = i.call(|| unsafe { (i.api().fmi2SetupExperiment)(i.c, fmi2True, -1.0, 0.0, fmi2False, 0.0) });
     i.log.expect_error(s, "tolerance = -1", &["fmi2SetupExperiment", "tolerance", "-1"]);
     i.init(0.0, Some(1.0));
     still_usable(&i);
@@ -552,19 +552,19 @@ fn null_arrays_with_zero_length_are_accepted() {
         let i = ready(fmu, "null-0");
         let a = i.api();
         unsafe {
-            i.log.expect_ok((a.fmi2GetReal)(i.c, null(), 0, null_mut()), "fmi2GetReal(NULL, 0, NULL)");
-            i.log.expect_ok((a.fmi2GetInteger)(i.c, null(), 0, null_mut()), "fmi2GetInteger(NULL, 0, NULL)");
-            i.log.expect_ok((a.fmi2GetBoolean)(i.c, null(), 0, null_mut()), "fmi2GetBoolean(NULL, 0, NULL)");
-            i.log.expect_ok((a.fmi2GetString)(i.c, null(), 0, null_mut()), "fmi2GetString(NULL, 0, NULL)");
-            i.log.expect_ok((a.fmi2SetReal)(i.c, null(), 0, null()), "fmi2SetReal(NULL, 0, NULL)");
-            i.log.expect_ok((a.fmi2SetInteger)(i.c, null(), 0, null()), "fmi2SetInteger(NULL, 0, NULL)");
-            i.log.expect_ok((a.fmi2SetBoolean)(i.c, null(), 0, null()), "fmi2SetBoolean(NULL, 0, NULL)");
-            i.log.expect_ok((a.fmi2SetString)(i.c, null(), 0, null()), "fmi2SetString(NULL, 0, NULL)");
-            i.log.expect_ok((a.fmi2SetDebugLogging)(i.c, fmi2False, 0, null()), "fmi2SetDebugLogging(off, 0, NULL)");
-            i.log.expect_ok((a.fmi2SetRealInputDerivatives)(i.c, null(), 0, null(), null()), "fmi2SetRealInputDerivatives(n = 0)");
-            i.log.expect_ok((a.fmi2GetRealOutputDerivatives)(i.c, null(), 0, null(), null_mut()), "fmi2GetRealOutputDerivatives(n = 0)");
+            i.log.expect_ok(i.call(|| (a.fmi2GetReal)(i.c, null(), 0, null_mut())), "fmi2GetReal(NULL, 0, NULL)");
+            i.log.expect_ok(i.call(|| (a.fmi2GetInteger)(i.c, null(), 0, null_mut())), "fmi2GetInteger(NULL, 0, NULL)");
+            i.log.expect_ok(i.call(|| (a.fmi2GetBoolean)(i.c, null(), 0, null_mut())), "fmi2GetBoolean(NULL, 0, NULL)");
+            i.log.expect_ok(i.call(|| (a.fmi2GetString)(i.c, null(), 0, null_mut())), "fmi2GetString(NULL, 0, NULL)");
+            i.log.expect_ok(i.call(|| (a.fmi2SetReal)(i.c, null(), 0, null())), "fmi2SetReal(NULL, 0, NULL)");
+            i.log.expect_ok(i.call(|| (a.fmi2SetInteger)(i.c, null(), 0, null())), "fmi2SetInteger(NULL, 0, NULL)");
+            i.log.expect_ok(i.call(|| (a.fmi2SetBoolean)(i.c, null(), 0, null())), "fmi2SetBoolean(NULL, 0, NULL)");
+            i.log.expect_ok(i.call(|| (a.fmi2SetString)(i.c, null(), 0, null())), "fmi2SetString(NULL, 0, NULL)");
+            i.log.expect_ok(i.call(|| (a.fmi2SetDebugLogging)(i.c, fmi2False, 0, null())), "fmi2SetDebugLogging(off, 0, NULL)");
+            i.log.expect_ok(i.call(|| (a.fmi2SetRealInputDerivatives)(i.c, null(), 0, null(), null())), "fmi2SetRealInputDerivatives(n = 0)");
+            i.log.expect_ok(i.call(|| (a.fmi2GetRealOutputDerivatives)(i.c, null(), 0, null(), null_mut())), "fmi2GetRealOutputDerivatives(n = 0)");
             i.log.expect_ok(
-                (a.fmi2GetDirectionalDerivative)(i.c, null(), 0, null(), 0, null(), null_mut()),
+                i.call(|| (a.fmi2GetDirectionalDerivative)(i.c, null(), 0, null(), 0, null(), null_mut())),
                 "fmi2GetDirectionalDerivative(n = 0)",
             );
         }
@@ -584,88 +584,88 @@ fn null_arrays_with_nonzero_length_are_rejected() {
         let mut s_ = [null::<fmi2Char>()];
         unsafe {
             i.log.expect_error(
-                (a.fmi2GetReal)(i.c, null(), 1, r.as_mut_ptr()),
+                i.call(|| (a.fmi2GetReal)(i.c, null(), 1, r.as_mut_ptr())),
                 "fmi2GetReal(vr NULL, 1)",
                 &["fmi2GetReal", "vr", "NULL", "1"],
             );
             i.log.expect_error(
-                (a.fmi2GetReal)(i.c, vr.as_ptr(), 1, null_mut()),
+                i.call(|| (a.fmi2GetReal)(i.c, vr.as_ptr(), 1, null_mut())),
                 "fmi2GetReal(value NULL, 1)",
                 &["fmi2GetReal", "value", "NULL", "1"],
             );
-            i.log.expect_error((a.fmi2SetReal)(i.c, null(), 1, r.as_ptr()), "fmi2SetReal(vr NULL, 1)", &["fmi2SetReal", "vr", "NULL", "1"]);
+            i.log.expect_error(i.call(|| (a.fmi2SetReal)(i.c, null(), 1, r.as_ptr())), "fmi2SetReal(vr NULL, 1)", &["fmi2SetReal", "vr", "NULL", "1"]);
             i.log.expect_error(
-                (a.fmi2SetReal)(i.c, vr.as_ptr(), 1, null()),
+                i.call(|| (a.fmi2SetReal)(i.c, vr.as_ptr(), 1, null())),
                 "fmi2SetReal(value NULL, 1)",
                 &["fmi2SetReal", "value", "NULL", "1"],
             );
             i.log.expect_error(
-                (a.fmi2GetInteger)(i.c, null(), 2, n.as_mut_ptr()),
+                i.call(|| (a.fmi2GetInteger)(i.c, null(), 2, n.as_mut_ptr())),
                 "fmi2GetInteger(vr NULL, 2)",
                 &["fmi2GetInteger", "vr", "NULL", "2"],
             );
             i.log.expect_error(
-                (a.fmi2SetInteger)(i.c, vr.as_ptr(), 1, null()),
+                i.call(|| (a.fmi2SetInteger)(i.c, vr.as_ptr(), 1, null())),
                 "fmi2SetInteger(value NULL)",
                 &["fmi2SetInteger", "value", "NULL"],
             );
             i.log.expect_error(
-                (a.fmi2GetBoolean)(i.c, null(), 1, b.as_mut_ptr()),
+                i.call(|| (a.fmi2GetBoolean)(i.c, null(), 1, b.as_mut_ptr())),
                 "fmi2GetBoolean(vr NULL)",
                 &["fmi2GetBoolean", "vr", "NULL"],
             );
             i.log.expect_error(
-                (a.fmi2SetBoolean)(i.c, vr.as_ptr(), 1, null()),
+                i.call(|| (a.fmi2SetBoolean)(i.c, vr.as_ptr(), 1, null())),
                 "fmi2SetBoolean(value NULL)",
                 &["fmi2SetBoolean", "value", "NULL"],
             );
             i.log.expect_error(
-                (a.fmi2GetString)(i.c, null(), 1, s_.as_mut_ptr()),
+                i.call(|| (a.fmi2GetString)(i.c, null(), 1, s_.as_mut_ptr())),
                 "fmi2GetString(vr NULL)",
                 &["fmi2GetString", "vr", "NULL"],
             );
             i.log.expect_error(
-                (a.fmi2SetString)(i.c, vr.as_ptr(), 1, null()),
+                i.call(|| (a.fmi2SetString)(i.c, vr.as_ptr(), 1, null())),
                 "fmi2SetString(value NULL)",
                 &["fmi2SetString", "value", "NULL"],
             );
             i.log.expect_error(
-                (a.fmi2SetDebugLogging)(i.c, fmi2True, 2, null()),
+                i.call(|| (a.fmi2SetDebugLogging)(i.c, fmi2True, 2, null())),
                 "fmi2SetDebugLogging(categories NULL, 2)",
                 &["fmi2SetDebugLogging", "categories", "NULL", "2"],
             );
             i.log.expect_error(
-                (a.fmi2GetStatus)(i.c, fmi2DoStepStatus, null_mut()),
+                i.call(|| (a.fmi2GetStatus)(i.c, fmi2DoStepStatus, null_mut())),
                 "fmi2GetStatus(value NULL)",
                 &["fmi2GetStatus", "value", "NULL"],
             );
             i.log.expect_error(
-                (a.fmi2GetRealStatus)(i.c, fmi2LastSuccessfulTime, null_mut()),
+                i.call(|| (a.fmi2GetRealStatus)(i.c, fmi2LastSuccessfulTime, null_mut())),
                 "fmi2GetRealStatus(value NULL)",
                 &["fmi2GetRealStatus", "value", "NULL"],
             );
             i.log.expect_error(
-                (a.fmi2GetBooleanStatus)(i.c, fmi2Terminated, null_mut()),
+                i.call(|| (a.fmi2GetBooleanStatus)(i.c, fmi2Terminated, null_mut())),
                 "fmi2GetBooleanStatus(value NULL)",
                 &["fmi2GetBooleanStatus", "value", "NULL"],
             );
-            i.log.expect_error((a.fmi2GetFMUstate)(i.c, null_mut()), "fmi2GetFMUstate(NULL)", &["fmi2GetFMUstate", "FMUstate", "NULL"]);
-            i.log.expect_error((a.fmi2SetFMUstate)(i.c, null_mut()), "fmi2SetFMUstate(NULL)", &["fmi2SetFMUstate", "FMUstate", "NULL"]);
+            i.log.expect_error(i.call(|| (a.fmi2GetFMUstate)(i.c, null_mut())), "fmi2GetFMUstate(NULL)", &["fmi2GetFMUstate", "FMUstate", "NULL"]);
+            i.log.expect_error(i.call(|| (a.fmi2SetFMUstate)(i.c, null_mut())), "fmi2SetFMUstate(NULL)", &["fmi2SetFMUstate", "FMUstate", "NULL"]);
             let mut slot: fmi2FMUstate = null_mut();
             i.log.expect_error(
-                (a.fmi2DeSerializeFMUstate)(i.c, null(), 16, &mut slot),
+                i.call(|| (a.fmi2DeSerializeFMUstate)(i.c, null(), 16, &mut slot)),
                 "fmi2DeSerializeFMUstate(NULL, 16)",
                 &["fmi2DeSerializeFMUstate", "serializedState", "NULL", "16"],
             );
             assert!(slot.is_null());
             let state = i.get_state();
             i.log.expect_error(
-                (a.fmi2SerializedFMUstateSize)(i.c, state, null_mut()),
+                i.call(|| (a.fmi2SerializedFMUstateSize)(i.c, state, null_mut())),
                 "fmi2SerializedFMUstateSize(size NULL)",
                 &["fmi2SerializedFMUstateSize", "size", "NULL"],
             );
             i.log.expect_error(
-                (a.fmi2SerializeFMUstate)(i.c, state, null_mut(), 100_000),
+                i.call(|| (a.fmi2SerializeFMUstate)(i.c, state, null_mut(), 100_000)),
                 "fmi2SerializeFMUstate(NULL buffer)",
                 &["fmi2SerializeFMUstate", "serializedState", "NULL"],
             );
@@ -757,7 +757,7 @@ fn set_debug_logging_rejects_unknown_categories() {
 
 #[test]
 fn log_events_category_switches_transition_messages() {
-    let i = Inst::new(damper_fmu(), "log-events");
+    let i = Inst::new(damper_fmu(), "log-events").recovering();
     i.log.expect_ok(i.set_debug_logging(true, &["logEvents"]), "logEvents on");
     i.log.expect_ok(i.setup(0.0, None), "setup");
     let s = i.enter_init();
@@ -790,12 +790,12 @@ fn unsupported_optional_functions_are_rejected() {
         let order = [2 as fmi2Integer];
         let mut r = [0.0];
         unsafe {
-            let s = (a.fmi2SetRealInputDerivatives)(i.c, vr.as_ptr(), 1, order.as_ptr(), [1.0].as_ptr());
+            let s = i.call(|| (a.fmi2SetRealInputDerivatives)(i.c, vr.as_ptr(), 1, order.as_ptr(), [1.0].as_ptr()));
             i.log.expect_error(s, "fmi2SetRealInputDerivatives", &["fmi2SetRealInputDerivatives"]);
             i.step(0.0, 1e-3);
-            let s = (a.fmi2GetRealOutputDerivatives)(i.c, vr.as_ptr(), 1, order.as_ptr(), r.as_mut_ptr());
+            let s = i.call(|| (a.fmi2GetRealOutputDerivatives)(i.c, vr.as_ptr(), 1, order.as_ptr(), r.as_mut_ptr()));
             i.log.expect_error(s, "fmi2GetRealOutputDerivatives", &["fmi2GetRealOutputDerivatives"]);
-            let s = (a.fmi2GetDirectionalDerivative)(i.c, vr.as_ptr(), 1, vr.as_ptr(), 1, [1.0].as_ptr(), r.as_mut_ptr());
+            let s = i.call(|| (a.fmi2GetDirectionalDerivative)(i.c, vr.as_ptr(), 1, vr.as_ptr(), 1, [1.0].as_ptr(), r.as_mut_ptr()));
             i.log.expect_error(s, "fmi2GetDirectionalDerivative", &["fmi2GetDirectionalDerivative"]);
         }
         still_usable(&i);
@@ -810,17 +810,17 @@ fn status_functions() {
         let a = i.api();
         unsafe {
             let mut st = 99 as fmi2Status;
-            assert_eq!((a.fmi2GetStatus)(i.c, fmi2DoStepStatus, &mut st), fmi2Discard, "fmi2GetStatus(fmi2DoStepStatus): no async steps");
+            assert_eq!(i.call(|| (a.fmi2GetStatus)(i.c, fmi2DoStepStatus, &mut st)), fmi2Discard, "fmi2GetStatus(fmi2DoStepStatus): no async steps");
             let mut t = f64::NAN;
-            assert_eq!((a.fmi2GetRealStatus)(i.c, fmi2LastSuccessfulTime, &mut t), fmi2OK);
+            assert_eq!(i.call(|| (a.fmi2GetRealStatus)(i.c, fmi2LastSuccessfulTime, &mut t)), fmi2OK);
             assert_eq!(t, 0.25, "fmi2LastSuccessfulTime");
             let mut b = 7 as fmi2Boolean;
-            assert_eq!((a.fmi2GetBooleanStatus)(i.c, fmi2Terminated, &mut b), fmi2OK);
+            assert_eq!(i.call(|| (a.fmi2GetBooleanStatus)(i.c, fmi2Terminated, &mut b)), fmi2OK);
             assert_eq!(b, fmi2False, "fmi2Terminated");
             let mut n = 0 as fmi2Integer;
-            assert_eq!((a.fmi2GetIntegerStatus)(i.c, fmi2DoStepStatus, &mut n), fmi2Discard);
+            assert_eq!(i.call(|| (a.fmi2GetIntegerStatus)(i.c, fmi2DoStepStatus, &mut n)), fmi2Discard);
             let mut s = null::<fmi2Char>();
-            assert_eq!((a.fmi2GetStringStatus)(i.c, fmi2PendingStatus, &mut s), fmi2Discard);
+            assert_eq!(i.call(|| (a.fmi2GetStringStatus)(i.c, fmi2PendingStatus, &mut s)), fmi2Discard);
         }
         i.log.new_messages();
         still_usable(&i);

@@ -154,14 +154,14 @@ fn wrong_interface_and_wrong_state_calls_are_rejected() {
     // Event Mode
     inst.log.expect_error(inst.do_step(0.0, 1e-3), "fmi2DoStep on an ME instance", &["fmi2DoStep", "Co-Simulation", "fmi2ModelExchange"]);
     let mut t = f64::NAN;
-    let s = inst.call(|| unsafe { (inst.api().fmi2GetRealStatus)(inst.c, fmi2LastSuccessfulTime, &mut t) });
+    let s = inst.call(|| inst.call(|| unsafe { (inst.api().fmi2GetRealStatus)(inst.c, fmi2LastSuccessfulTime, &mut t) }));
     inst.log.expect_error(s, "fmi2GetRealStatus on an ME instance", &["fmi2GetRealStatus", "fmi2ModelExchange"]);
     inst.log.expect_error(inst.set_continuous_states(&[0.1, 0.0]), "fmi2SetContinuousStates in Event Mode", &["fmi2SetContinuousStates", "EventMode"]);
     let (s, _, _) = inst.completed_integrator_step();
     inst.log.expect_error(s, "fmi2CompletedIntegratorStep in Event Mode", &["fmi2CompletedIntegratorStep", "EventMode"]);
     assert_eq!(inst.set_real(&[vr(d, "k_d")], &[100.0]), fmi2Error, "a fixed parameter after initialization");
     inst.log.new_messages();
-    let s = inst.call(|| unsafe { (inst.api().fmi2NewDiscreteStates)(inst.c, std::ptr::null_mut()) });
+    let s = inst.call(|| inst.call(|| unsafe { (inst.api().fmi2NewDiscreteStates)(inst.c, std::ptr::null_mut()) }));
     inst.log.expect_error(s, "fmi2NewDiscreteStates(NULL)", &["fmi2NewDiscreteStates", "NULL"]);
     to_continuous(&inst);
     // Continuous-Time Mode
@@ -175,19 +175,19 @@ fn wrong_interface_and_wrong_state_calls_are_rejected() {
     inst.log.expect_error(inst.set_continuous_states(&[0.1]), "nx = 1", &["fmi2SetContinuousStates", "nx", "1", "2"]);
     inst.log.expect_error(inst.set_continuous_states(&[f64::NAN, 0.0]), "NaN state", &["fmi2SetContinuousStates", "w", "NaN"]);
     inst.log.expect_error(inst.set_continuous_states(&[0.0, f64::INFINITY]), "inf state", &["E_dissipated", "inf"]);
-    let s = inst.call(|| unsafe { (inst.api().fmi2SetContinuousStates)(inst.c, std::ptr::null(), 2) });
+    let s = inst.call(|| inst.call(|| unsafe { (inst.api().fmi2SetContinuousStates)(inst.c, std::ptr::null(), 2) }));
     inst.log.expect_error(s, "NULL states", &["fmi2SetContinuousStates", "NULL"]);
     let (s, v) = inst.get_array(inst.api().fmi2GetDerivatives, 3);
     inst.log.expect_error(s, "nx = 3", &["fmi2GetDerivatives", "nx", "3"]);
     assert!(v.iter().all(|x| x.is_nan()), "written on error: {v:?}");
-    let s = inst.call(|| unsafe { (inst.api().fmi2GetDerivatives)(inst.c, std::ptr::null_mut(), 2) });
+    let s = inst.call(|| inst.call(|| unsafe { (inst.api().fmi2GetDerivatives)(inst.c, std::ptr::null_mut(), 2) }));
     inst.log.expect_error(s, "NULL derivatives", &["fmi2GetDerivatives", "NULL"]);
     let ni = event_indicators(d);
     let (s, _) = inst.get_array(inst.api().fmi2GetEventIndicators, ni + 1);
     inst.log.expect_error(s, "ni one too many", &["fmi2GetEventIndicators", "ni", &(ni + 1).to_string(), &ni.to_string()]);
     let (s, _) = inst.get_array(inst.api().fmi2GetNominalsOfContinuousStates, 1);
     inst.log.expect_error(s, "nominals nx = 1", &["fmi2GetNominalsOfContinuousStates", "nx"]);
-    let s = inst.call(|| unsafe { (inst.api().fmi2CompletedIntegratorStep)(inst.c, fmi2True, std::ptr::null_mut(), std::ptr::null_mut()) });
+    let s = inst.call(|| inst.call(|| unsafe { (inst.api().fmi2CompletedIntegratorStep)(inst.c, fmi2True, std::ptr::null_mut(), std::ptr::null_mut()) }));
     inst.log.expect_error(s, "NULL enterEventMode", &["fmi2CompletedIntegratorStep", "NULL"]);
     inst.log.expect_error(inst.set_time(f64::NAN), "time NaN", &["fmi2SetTime", "NaN"]);
     inst.log.expect_ok(inst.set_time(0.25), "fmi2SetTime(0.25)");
