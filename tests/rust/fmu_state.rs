@@ -338,7 +338,8 @@ fn fmu_states_survive_reset_and_restore_the_state_machine_state() {
         run_raw(name, &a, 100, 110);
 
         // A state taken in Initialization Mode restores Initialization Mode.
-        let b = Inst::new(fmu, "state-init-mode");
+        // recovering: the refused fmi2DoStep below leads to Error, the state before it is restored
+        let b = Inst::new(fmu, "state-init-mode").recovering();
         b.log.expect_ok(b.setup(0.0, None), "setup");
         b.log.expect_ok(b.enter_init(), "enter");
         let si = b.get_state();
@@ -387,7 +388,8 @@ fn layout(bytes: &[u8]) -> (usize, usize, usize, usize) {
 fn crafted_states_with_valid_checksums_are_rejected() {
     for name in names() {
         let fmu = raw::load(name);
-        let i = Inst::new(fmu, "crafted");
+        // recovering: each refusal leads to Error, the state before it is restored
+        let i = Inst::new(fmu, "crafted").recovering();
         i.init(0.0, None);
         run_raw(name, &i, 0, 10);
         let bytes = i.serialize(i.get_state());

@@ -362,6 +362,8 @@ fn debug_logging_through_the_fmi_crate() {
         "no error naming fmi2SetDebugLogging and logNope:\n{}",
         logcap::render(&msgs)
     );
+    // the refusal put the instance in the Error state (FMI 2.0.4 4.2.4); fmi2Reset continues
+    Common::reset(&mut inst).expect("fmi2Reset in Error");
     Common::set_debug_logging(&mut inst, false, &[]).expect("all off");
     let n = logcap::messages_for(&name).len();
     Common::enter_initialization_mode(&mut inst).unwrap();

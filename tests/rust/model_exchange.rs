@@ -225,7 +225,8 @@ fn fmu_states_do_not_cross_interfaces() {
 #[test]
 fn non_finite_derivatives_and_outputs_are_errors() {
     let d = "mr_damper";
-    let inst = me(d, "me-nonfinite");
+    // recovering: each refusal leads to Error, the state before it is restored
+    let inst = me(d, "me-nonfinite").recovering();
     init(&inst, 0.0, |i| i.set(&[vr(d, "w_start")], &[0.5]));
     to_continuous(&inst);
     // k_wb*u overflows: F, and so der(E_dissipated) = F*v_rel, are infinite

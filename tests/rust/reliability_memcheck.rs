@@ -100,6 +100,14 @@ fn instantiate_and_free_ten_thousand_times() {
 /// the model reports one, rejected calls on the way, terminate.
 fn me_sequence(l: &Lib, c: fmi2Component, steps: usize) {
     let api = &l.api;
+    // a rejected call leads to the Error state (FMI 2.0.4 3.2.3): the state before it restores
+    let refused = |f: &dyn Fn() -> fmi2Status, what: &str| unsafe {
+        let mut before: fmi2FMUstate = null_mut();
+        assert_eq!((api.fmi2GetFMUstate)(c, &mut before), fmi2OK);
+        assert_eq!(f(), fmi2Error, "{what}");
+        assert_eq!((api.fmi2SetFMUstate)(c, before), fmi2OK, "{what}: fmi2SetFMUstate in Error");
+        assert_eq!((api.fmi2FreeFMUstate)(c, &mut before), fmi2OK);
+    };
     let nx = integration_tests::vr::variables(&l.name).iter().filter(|v| v.name.starts_with("der(")).count();
     let mut x = vec![0.0; nx];
     let mut dx = vec![0.0; nx];
@@ -110,12 +118,12 @@ fn me_sequence(l: &Lib, c: fmi2Component, steps: usize) {
         assert_eq!((api.fmi2SetupExperiment)(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
         assert_eq!((api.fmi2EnterInitializationMode)(c), fmi2OK);
         assert_eq!((api.fmi2ExitInitializationMode)(c), fmi2OK);
-        assert_eq!((api.fmi2SetContinuousStates)(c, x.as_ptr(), nx), fmi2Error, "not in Event Mode");
+        refused(&|| (api.fmi2SetContinuousStates)(c, x.as_ptr(), nx), "not in Event Mode");
         assert_eq!((api.fmi2NewDiscreteStates)(c, &mut info), fmi2OK);
         assert_eq!((api.fmi2EnterContinuousTimeMode)(c), fmi2OK);
         assert_eq!((api.fmi2GetNominalsOfContinuousStates)(c, x.as_mut_ptr(), nx), fmi2OK);
         assert_eq!((api.fmi2GetContinuousStates)(c, x.as_mut_ptr(), nx), fmi2OK);
-        assert_eq!((api.fmi2GetDerivatives)(c, dx.as_mut_ptr(), nx + 1), fmi2Error, "wrong length");
+        refused(&|| (api.fmi2GetDerivatives)(c, dx.as_ptr() as *mut f64, nx + 1), "wrong length");
         assert_eq!((api.fmi2GetEventIndicators)(c, z.as_mut_ptr(), 0), fmi2OK);
         let mut st: fmi2FMUstate = null_mut();
         let mut t = 0.0;
@@ -145,7 +153,7 @@ fn me_sequence(l: &Lib, c: fmi2Component, steps: usize) {
                 assert_eq!((api.fmi2FreeFMUstate)(c, &mut back), fmi2OK);
             }
         }
-        assert_eq!((api.fmi2SetTime)(c, -1.0), fmi2Error, "back before the latest event");
+        refused(&|| (api.fmi2SetTime)(c, -1.0), "back before the latest event");
         assert_eq!((api.fmi2Terminate)(c), fmi2OK);
         if !st.is_null() {
             assert_eq!((api.fmi2FreeFMUstate)(c, &mut st), fmi2OK);

@@ -538,11 +538,20 @@ fn behaviour(s: &Slave, name: &str, which: &str) -> Vec<f64> {
         }
         return v;
     }
+    // the probes must not disturb: a refused one leads to Error, so the state before is restored
+    let mut before = s.get_state();
     let mut t = f64::NAN;
     let status_ok = unsafe { (api.fmi2GetRealStatus)(s.c, fmi2LastSuccessfulTime, &mut t) } == fmi2OK;
+    if !status_ok {
+        s.set_state(before);
+    }
     v.push(status_ok as i32 as f64);
     let mut y = vec![0.0; outputs(name).len()];
     let read_ok = s.get_reals(&outputs(name), &mut y) == fmi2OK;
+    if !read_ok {
+        s.set_state(before);
+    }
+    s.free_state(&mut before);
     v.push(read_ok as i32 as f64);
     if read_ok {
         v.extend(&y);
