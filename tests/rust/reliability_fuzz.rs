@@ -380,7 +380,8 @@ mod fmi3_mirror {
             1 => Just(Op::EventMode),
             1 => Just(Op::Update),
             2 => Just(Op::ContinuousTime),
-            2 => prop_oneof![Just(1e-3), Just(-1.0), Just(f64::NAN), Just(0.01)].prop_map(Op::SetTime),
+            // the Model Exchange "step": it weighs more for the same reason as Step
+            6 => prop_oneof![Just(1e-3), Just(-1.0), Just(f64::NAN), Just(0.01)].prop_map(Op::SetTime),
             2 => prop_oneof![Just(1.0), Just(1.01), Just(f64::NAN)].prop_map(Op::SetStates),
             1 => Just(Op::Completed),
             1 => (0..5u8).prop_map(Op::Fmi3Only),
