@@ -65,6 +65,26 @@ def test_never_outside_the_range_never_an_active_force(ctrl_fmu):
     assert checked == 9000 and requested > 2000, (checked, requested)
 
 
+def test_w_of_the_other_sign_gives_the_voltage_of_the_nearest_force(ctrl_fmu):
+    """Issue 20, through the shipped binary with its default parameters (skyhook, inverse map,
+    c_sky 2500, k_d 500, k_wa 80, k_wb 80, u_max 2): eq. (1) F = k_d v_rel + (k_wa + k_wb u) w
+    falls as u rises when w < 0, so with the 0 V force above the request (v_b = 0.062,
+    v_rel = 0.605, w = -0.369: request 155 N, 0 V 273.0 N, 2 V 213.9 N) the voltage is u_max,
+    and with the 0 V force below it (v_b = 0.3, v_rel = 0.2, w = -0.5: request 750 N, 0 V
+    60 N) it is 0 (docs/semi-active.md)."""
+    s = cosim.FmuSlave(ctrl_fmu, instance_name="other-sign")
+    try:
+        for v_b, v_rel, w, want in [(0.062, 0.605, -0.369, 2.0), (0.3, 0.2, -0.5, 0.0)]:
+            s.set_inputs({"v_b": v_b, "v_w": v_b - v_rel, "v_rel": v_rel, "w": w})
+            u, f = s.get(["u", "F_desired"])
+            assert f == pytest.approx(2500 * v_b, rel=1e-12)
+            assert u == want, (v_b, v_rel, w, u)
+            force = lambda x: 500 * v_rel + (80 + 80 * x) * w  # noqa: E731
+            assert abs(force(u) - f) <= min(abs(force(x / 100) - f) for x in range(201)) + 1e-9
+    finally:
+        s.close()
+
+
 @pytest.mark.parametrize("name, value, when", [("u_max", 0.0, "set"), ("c_sky", math.nan, "set"),
                                                ("u_const", 3.0, "exit")])
 def test_bad_parameters_are_errors_naming_the_variable(ctrl_fmu, name, value, when):
