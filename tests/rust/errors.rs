@@ -418,7 +418,7 @@ fn output_rejection_names_the_value() {
 // --- call order (the state machine) ---------------------------------------------------------
 
 #[test]
-fn wrong_call_order_is_rejected_and_the_instance_stays_usable() {
+fn wrong_call_order_is_rejected_naming_the_state() {
     for fmu in both() {
         let out = if fmu.name == "mr_damper" { damper::F() } else { car::Z_B() };
         let input = if fmu.name == "mr_damper" { damper::V_REL() } else { car::F_D() };
