@@ -3,6 +3,8 @@
 //!
 //! * [`iso8608`]: ISO 8608 random profiles (class reference PSDs, seeded harmonics, the
 //!   SplitMix64 generator), plain Rust, bit-reproducible on every platform;
+//! * [`sampled`]: the random profile at O(1) per sample (exact values and slopes on a grid
+//!   from one inverse FFT, cubic Hermite between grid points, the error bound);
 //! * [`profile`]: which profile the FMU applies (the deterministic ones come from the shared
 //!   `road-profiles` crate, the same definitions as the quarter car's built-in road);
 //! * [`variables`]: the one declarative variable table;
@@ -15,6 +17,7 @@
 pub mod iso8608;
 pub mod model;
 pub mod profile;
+pub mod sampled;
 pub mod variables;
 
 pub use model::Road;

@@ -1,13 +1,15 @@
 //! The road's state and its [`Model`] implementation: a thin layer over [`crate::profile`] and
 //! [`crate::iso8608`].
 
-use crate::iso8608::{Harmonics, Spectrum};
+use crate::iso8608::Spectrum;
+use crate::sampled::Sampled;
 use crate::profile::{Kind, Profile, Sample};
 use crate::variables::{INFO, VARIABLES};
 use fmi2_export::Model;
 use model_description::{ModelInfo, Variable};
 use serde::{Deserialize, Serialize};
 use std::cell::{Cell, RefCell};
+use std::sync::Arc;
 
 /// Everything the road FMU knows. Field values come from the variable table's start values.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -16,11 +18,11 @@ pub struct Road {
     pub spectrum: Spectrum,
     /// Seed of the random phases (the FMU's Integer `seed`, `>= 0`).
     pub seed: i32,
-    /// The random profile's harmonics: a pure function of `spectrum` and `seed`, so not part
-    /// of the FMU state's bytes (they would be 48 KiB for 2048 harmonics); regenerated when
-    /// missing or stale ([`Road::harmonics`]).
+    /// The random profile sampled on its grid ([`crate::sampled`]): a pure function of
+    /// `spectrum` and `seed`, so not part of the FMU state's bytes (1 MiB for 2048
+    /// harmonics); rebuilt when missing or stale ([`Road::with_profile`]).
     #[serde(skip)]
-    pub cache: RefCell<HarmonicsCache>,
+    pub cache: RefCell<ProfileCache>,
     /// Current time (set by the step, `fmi2SetTime` and initialization).
     pub time: f64,
     /// `z_r` and its derivatives at [`Road::time`], evaluated when an output is first read
@@ -34,15 +36,18 @@ pub struct Road {
     pub level: Option<f64>,
 }
 
-/// The harmonics and the `(spectrum, seed)` they were generated for. Equality ignores the
-/// cache (two roads with the same parameters are equal whether or not it is filled).
+/// The sampled profile and the `(spectrum, seed)` it was generated for (shared, not copied,
+/// by a cloned instance or FMU state), with the last period's carrier phasor
+/// ([`Sampled::at`]). Equality ignores the cache (two roads with the same parameters are equal
+/// whether or not it is filled).
 #[derive(Clone, Debug, Default)]
-pub struct HarmonicsCache {
-    pub harmonics: Harmonics,
+pub struct ProfileCache {
+    pub profile: Option<Arc<Sampled>>,
     pub key: Option<(Spectrum, i32)>,
+    pub phasor: Option<(i64, [f64; 2])>,
 }
 
-impl PartialEq for HarmonicsCache {
+impl PartialEq for ProfileCache {
     fn eq(&self, _other: &Self) -> bool {
         true
     }
@@ -59,24 +64,30 @@ impl PartialEq for SampleCache {
 }
 
 impl Road {
-    /// The harmonics of the current `spectrum` and `seed`, generated on first use, and what
-    /// `f` makes of them.
-    fn with_harmonics<T>(&self, f: impl FnOnce(&Harmonics) -> T) -> T {
+    /// The sampled random profile of the current `spectrum` and `seed`, built on first use,
+    /// and what `f` makes of it and of the phasor cache.
+    fn with_profile<T>(&self, f: impl FnOnce(&Sampled, &mut Option<(i64, [f64; 2])>) -> T) -> T {
         let key = (self.spectrum, self.seed);
         let mut c = self.cache.borrow_mut();
-        if c.key != Some(key) {
-            c.harmonics = self.spectrum.harmonics(self.seed.max(0) as u64);
+        if c.key != Some(key) || c.profile.is_none() {
+            let h = self.spectrum.harmonics(self.seed.max(0) as u64);
+            c.profile = Some(Arc::new(Sampled::new(&self.spectrum, &h)));
             c.key = Some(key);
+            c.phasor = None;
         }
-        f(&c.harmonics)
+        let c = &mut *c;
+        f(c.profile.as_deref().expect("built above"), &mut c.phasor)
     }
-    /// Number of harmonics of the current profile.
-    pub fn harmonics_len(&self) -> usize {
-        self.with_harmonics(|h| h.n.len())
+    /// Grid points per period of the current random profile.
+    pub fn grid_len(&self) -> usize {
+        self.with_profile(|s, _| s.len())
     }
     /// The profile at `t`.
     pub fn eval(&self, t: f64) -> Sample {
-        self.with_harmonics(|h| self.profile.sample(h, t))
+        if self.profile.kind != Kind::Iso8608 {
+            return self.profile.sample(|_| crate::iso8608::Point::default(), t); // not called for kinds 1-4
+        }
+        self.with_profile(|s, cache| self.profile.sample(|x| s.at(x, cache), t))
     }
     /// The profile at the current time (cached until the time changes).
     pub fn current(&self) -> Sample {
@@ -116,7 +127,7 @@ impl Model for Road {
             profile: Profile { kind: Kind::Iso8608, height: 0.0, start: 0.0, width: 1.0, frequency: 1.0, speed: 0.0, x_start: 0.0 },
             spectrum: Spectrum { class: 1, waviness: 2.0, n_min: 0.011, n_max: 2.83, harmonics: 0 },
             seed: 0,
-            cache: RefCell::new(HarmonicsCache::default()),
+            cache: RefCell::new(ProfileCache::default()),
             time: 0.0,
             sample: SampleCache::default(),
             level: None,
@@ -129,13 +140,13 @@ impl Model for Road {
         if !(s.n_min < s.n_max) {
             return Err(format!("n_min = {} must be below n_max = {} (the spatial band of the random profile)", s.n_min, s.n_max));
         }
-        if self.profile.kind == Kind::Iso8608 && !self.with_harmonics(|h| h.amplitude.iter().all(|a| a.is_finite())) {
+        if self.profile.kind == Kind::Iso8608 && !self.with_profile(|p, _| p.is_finite()) {
             return Err(format!("waviness = {} makes the amplitudes of the harmonics overflow (band {} to {} cycles/m)", s.waviness, s.n_min, s.n_max));
         }
         Ok(())
     }
-    /// Generates the harmonics (every parameter set before initialization ends calls this
-    /// again, so the last values count).
+    /// Builds the sampled profile on first use (every parameter set before initialization
+    /// ends calls this again, so the last values count).
     fn initialize(&mut self, t: f64) {
         self.time = t;
         self.level = None;
@@ -208,7 +219,7 @@ mod tests {
         m.initialize(0.0);
         assert_eq!(m.profile.kind, Kind::Iso8608);
         assert_eq!((m.spectrum.class, m.spectrum.waviness, m.spectrum.n_min, m.spectrum.n_max, m.spectrum.harmonics), (3, 2.0, 0.011, 2.83, 2048));
-        assert_eq!(m.harmonics_len(), 2048);
+        assert_eq!(m.grid_len(), 32768);
     }
 
     #[test]
@@ -273,8 +284,8 @@ mod tests {
         assert!(err.contains("x_start = 1"), "{err}");
     }
 
-    /// The FMU state carries no harmonics; a restored copy regenerates them and continues with
-    /// the same bits.
+    /// The FMU state carries no harmonics and no table; a restored copy rebuilds them and
+    /// continues with the same bits.
     #[test]
     fn a_restored_state_is_small_and_continues_bit_for_bit() {
         let mut m = model_with_start_values::<Road>();

@@ -11,7 +11,7 @@
 //! Codes 1-3 are the quarter car's own `road` codes. Every profile is right-continuous; the
 //! square bump's and the step's edges are the only jumps ([`Profile::next_jump`]).
 
-use crate::iso8608::Harmonics;
+use crate::iso8608::Point;
 use road_profiles::{Road, RoadKind, cosine_bump};
 use serde::{Deserialize, Serialize};
 
@@ -80,8 +80,9 @@ impl Profile {
         self.x_start + self.speed * t
     }
     /// `z_r`, `dz_r/dt`, `d2z_r/dt2` at `t` (right derivatives; on a flat piece of the bump
-    /// and the step both are 0, the edge being a jump).
-    pub fn sample(&self, harmonics: &Harmonics, t: f64) -> Sample {
+    /// and the step both are 0, the edge being a jump). `random(x)` is the random profile's
+    /// height, slope and curvature at the abscissa `x` (called for kind 5 only).
+    pub fn sample(&self, random: impl FnOnce(f64) -> Point, t: f64) -> Sample {
         if let Some(road) = self.car_road() {
             let seg = road.segment(t, 0.0);
             return Sample { z: road.z_r(t, 0.0), rate: seg.rate(0.0), accel: seg.second_rate(0.0) };
@@ -92,7 +93,7 @@ impl Profile {
                 Sample { z, rate, accel }
             }
             _ => {
-                let p = harmonics.at(self.x(t));
+                let p = random(self.x(t));
                 Sample { z: p.z, rate: self.speed * p.slope, accel: self.speed * self.speed * p.curvature }
             }
         }
@@ -123,12 +124,12 @@ mod tests {
     /// Kinds 1-3 are the quarter car's road functions, bit for bit.
     #[test]
     fn the_car_kinds_are_the_car_road() {
-        let h = Harmonics::default();
+        let h = |_: f64| -> Point { unreachable!("kinds 1-3 are not random") };
         for (k, rk) in [(Kind::SquareBump, RoadKind::SquareBump), (Kind::Step, RoadKind::Step), (Kind::Sine, RoadKind::Sine)] {
             let p = profile(k);
             let r = Road { kind: rk, height: 0.05, start: 0.5, width: 0.4, frequency: 2.0 };
             for t in [0.0, 0.5, 0.6, 0.9, 1.3] {
-                assert_eq!(p.sample(&h, t).z.to_bits(), r.z_r(t, 0.0).to_bits(), "{k:?} t={t}");
+                assert_eq!(p.sample(h, t).z.to_bits(), r.z_r(t, 0.0).to_bits(), "{k:?} t={t}");
                 assert_eq!(p.next_jump(t), if k == Kind::Sine { None } else { r.next_discontinuity(t) });
             }
         }
@@ -141,7 +142,7 @@ mod tests {
         let h = Spectrum { class: 4, waviness: 2.0, n_min: 0.011, n_max: 2.83, harmonics: 128 }.harmonics(5);
         let p = profile(Kind::Iso8608);
         for t in [0.0, 0.37, 4.0] {
-            let s = p.sample(&h, t);
+            let s = p.sample(|x| h.at(x), t);
             let q = h.at(3.0 + 20.0 * t);
             assert_eq!((s.z, s.rate, s.accel), (q.z, 20.0 * q.slope, 400.0 * q.curvature));
         }
