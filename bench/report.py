@@ -297,6 +297,23 @@ def main() -> None:
                   "(goal 2x; docs/performance.md has the profile)."]
             summary.append(f"coupled step: {r['master']:.0f} ns, master's share {100 * share:.1f} % (goal < 25 %), FMI calls "
                            f"{r['fmu_calls']:.0f} ns, physics {sum(phys):.0f} ns = {sum(phys) / (r['libm_expm1'] + r['product_4x8']):.1f}x its arithmetic")
+        if "ride_all" in r:
+            road, ctrl, per = sc["ride_road_share_ns"], sc["ride_ctrl_share_ns"], sc["ride_car_damper_per_fmu_ns"]
+            L += ["", "The ride study's system (docs/semi-active.md), the same run, ramp interpolation as in the study "
+                  "(road: ISO 8608 class C at 20 m/s; controller: skyhook):", "",
+                  "| system | ns per coupled step |", "|---|---:|",
+                  f"| car + MR damper (the car's bump road) | {r['ride_car_damper']:.1f} |",
+                  f"| car + MR damper + road | {r['ride_car_damper_road']:.1f} |",
+                  f"| car + MR damper + controller | {r['ride_car_damper_ctrl']:.1f} |",
+                  f"| car + MR damper + controller + road | {r['ride_all']:.1f} |",
+                  f"| **the road's share** (all - without road) | **{road:.1f}** ({sc['ride_road_share_no_ctrl_ns']:.1f} without the controller) |",
+                  f"| the controller's share | {ctrl:.1f} |",
+                  f"| car + MR damper per FMU (half of the pair) | {per:.1f} |", "",
+                  f"Goal (issue 19): the road adds at most one other FMU's step: {road:.1f} ns against the controller's "
+                  f"{ctrl:.1f} ns and {per:.1f} ns per FMU of car + damper: "
+                  + ("met." if road <= max(ctrl, per) else "**not met**.")]
+            summary.append(f"ride system: the road adds {road:.0f} ns per coupled step (controller {ctrl:.0f} ns, "
+                           f"car + damper {per:.0f} ns per FMU)")
         L.append("")
 
     # 8 ------------------------------------------------------------------------------------

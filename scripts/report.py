@@ -816,95 +816,113 @@ def exp_swap(ctx: Ctx) -> Section:
 
 
 def exp_ride(ctx: Ctx) -> Section:
-    seed, t_end = getattr(ctx, "seed", 1), (10.0 if ctx.quick else 20.0)
-    ctx.log(f"ride: {len(ride.CLASSES) * len(ride.SPEEDS) * len(ride.configs())} runs of "
-            f"{t_end:g} s (seed {seed}, step {ctx.h * 1e3:g} ms, fmu-master)")
-    t0 = time.perf_counter()
-    rows, runs = ride.study(seed=seed, t_end=t_end, h=ctx.h, workers=ctx.workers, log=ctx.log)
-    wall = time.perf_counter() - t0
-    common.write_csv(ctx.out / "ride_metrics.csv", rows)
+    seed = getattr(ctx, "seed", ride.FIRST_SEED)
+    seeds, t_end = (3, 13.0) if ctx.quick else (ride.SEEDS, ride.T_END)
+    n_runs = len(ride.CLASSES) * len(ride.SPEEDS) * len(ride.configs()) * seeds
+    ctx.log(f"ride: {n_runs} runs of {t_end:g} s (seeds {seed}..{seed + seeds - 1}, step "
+            f"{ctx.h * 1e3:g} ms, the sweep engine on {ctx.workers} workers)")
+    t0, c0 = time.perf_counter(), _children_cpu()
+    rows, series, summary = ride.study(seeds=seeds, t_end=t_end, h=ctx.h, workers=ctx.workers,
+                                       first_seed=seed, out=ctx.out / "sweeps" / "ride", log=ctx.log)
+    wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+    common.write_csv(ctx.out / "ride_metrics.csv", [{k: v for k, v in r.items() if k not in ("status", "error")}
+                                                   for r in rows])
+    ch = ride.changes(rows)
+    common.write_csv(ctx.out / "ride_changes.csv", ch)
     head = ride.headline(rows)
     common.write_csv(ctx.out / "ride_headline.csv", head)
-    ctx.results["ride"] = {"rows": rows, "headline": head, "seed": seed, "t_end": t_end,
-                           "wall": wall}
-    dA = ride.change_pct(rows, "rms_a_w")
-    dT = ride.change_pct(rows, "rms_tyre_rel")
-    labels = list(dict.fromkeys(r["config"] for r in rows))
+    ctx.results["ride"] = {"rows": rows, "headline": head, "seed": seed, "seeds": seeds, "t_end": t_end,
+                           "wall": wall, "cpu": cpu}
+    by = {(c["class"], c["speed_m_s"], c["config"], c["metric"]): c for c in ch}
+    labels = [lab for lab in dict.fromkeys(r["config"] for r in rows) if lab != "passive"]
     files = [ride.plot_scatter(rows, ctx.png("ride_scatter.png"),
-                               "Comfort vs road holding: every configuration on ISO 8608 classes "
-                               f"B, C, D (seed {seed}, {t_end:g} s runs, first {ride.WARMUP:g} s "
-                               "left out)")]
-    for letter, speed in (("C", 20.0), ("B", 10.0), ("D", 30.0)):
-        files.append(ride.plot_psd(runs, letter, speed,
-                                   ctx.png(f"ride_psd_{letter}_{speed:g}.png"),
-                                   f"Class {letter} at {speed:g} m/s: body acceleration PSD and "
-                                   "road-to-body transmissibility (Welch, 4096 points, Hann)"))
+                               f"Comfort vs road holding, change against passive: mean and 95 % interval over "
+                               f"{seeds} road seeds ({t_end:g} s runs, first {ride.WARMUP:g} s left out)")]
+    for letter, speed in ride.PSD_CELLS:
+        runs = {k: v for k, v in series.items() if k[0] == letter and k[1] == speed}
+        if runs:
+            files.append(ride.plot_psd(runs, letter, speed, ctx.png(f"ride_psd_{letter}_{speed:g}.png"),
+                                       f"Class {letter} at {speed:g} m/s (seed {seed}): body acceleration PSD "
+                                       "and road-to-body transmissibility (Welch, 4096 points, Hann)"))
 
-    def table(metric, fmt, dd):
+    def passive_mean(metric, c, v):
+        x = [r[metric] for r in rows if r["class"] == c and r["speed_m_s"] == v and r["config"] == "passive"]
+        return float(np.mean(x))
+
+    def table(metric, fmt):
         return common.md_table(
-            ["class", "speed [m/s]"] + labels,
-            [[c, f"{v:g}"] + [
-                format(r[metric], fmt) + ("" if lab == "passive" else
-                                          f" ({dd[(c, v, lab)]:+.0f} %)")
-                for lab in labels for r in rows
-                if r["class"] == c and r["speed_m_s"] == v and r["config"] == lab]
+            ["class", "speed [m/s]", "passive (mean)"] + labels,
+            [[c, f"{v:g}", format(passive_mean(metric, c, v), fmt)] + [
+                (ride.ci_text(by[(c, v, lab, metric)]["mean"], by[(c, v, lab, metric)]["lo"],
+                              by[(c, v, lab, metric)]["hi"], unit="")
+                 + ("" if by[(c, v, lab, metric)]["significant"] else " (n.s.)"))
+                if (c, v, lab, metric) in by else "–" for lab in labels]
+             for (_, c), v in itertools.product(ride.CLASSES, ride.SPEEDS)])
+
+    def coil_table():
+        return common.md_table(
+            ["class", "speed [m/s]"] + [lab for lab in labels],
+            [[c, f"{v:g}"] + [ride.ci_text(by[(c, v, lab, "mean_p_coil")]["mean"], by[(c, v, lab, "mean_p_coil")]["lo"],
+                                           by[(c, v, lab, "mean_p_coil")]["hi"], unit="", fmt=".2f")
+                              if (c, v, lab, "mean_p_coil") in by else "–" for lab in labels]
              for (_, c), v in itertools.product(ride.CLASSES, ride.SPEEDS)])
 
     lines = [
         "The quarter car (defaults) on ISO 8608 random roads of classes B, C and D at 10, 20 "
         "and 30 m/s, generated by the `road` FMU (2048 harmonics on 0.011-2.83 cycles/m, "
-        "seeded: the same road for every damper of a class and speed), with the passive damper, "
+        f"sampled by FFT and Hermite interpolation), {seeds} road seeds ({seed}..{seed + seeds - 1}; "
+        "the same road for every damper of a class, speed and seed), with the passive damper, "
         "the MR damper at constant 0, 1 and 2 V, and the MR damper driven by the "
         "`semi_active_controller` FMU (inverse of eq. (1) with the damper's `w`, u_max 2 V, "
-        "c_sky 2500 N.s/m, c_ground 1500 N.s/m, alpha 0.5).  Each run: `fmu-master simulate` "
-        f"(Jacobi, ramp interpolation, {ctx.h * 1e3:g} ms), {t_end:g} s, metrics on t >= "
-        f"{ride.WARMUP:g} s; {len(rows)} runs in {wall:.0f} s ({ctx.workers} workers).  "
+        "c_sky 2500 N.s/m, c_ground 1500 N.s/m, alpha 0.5).  The study is the sweep "
+        "`studies/sweeps/ride.toml` run by the sweep engine (Dask, resume, Parquet: "
+        "`out/sweeps/ride/results.parquet`); each run `fmu-master simulate` (Jacobi, ramp "
+        f"interpolation, {ctx.h * 1e3:g} ms), {t_end:g} s, metrics on t >= {ride.WARMUP:g} s; "
+        f"{len(rows)} runs in {wall:.1f} s wall, {cpu:.1f} s CPU of the runs ({ctx.workers} workers, "
+        f"{summary['executed']} executed now, {summary['finished_before']} resumed).  "
         "Definitions: docs/semi-active.md.", "",
-        "RMS W_k-weighted body acceleration (ISO 2631-1) [m/s2], change against passive in "
-        "brackets:", "", table("rms_a_w", ".3f", dA), "",
-        "RMS dynamic tyre load / static load [1], change against passive in brackets:", "",
-        table("rms_tyre_rel", ".4f", dT), "",
-        "Class C at 20 m/s, every metric:", "",
-        common.md_table(["configuration", "RMS a_b [m/s2]", "RMS W_k a_b [m/s2]",
-                         "RMS tyre / static", "RMS travel [mm]", "peak travel [mm]",
-                         "mean coil power [W]"],
-                        [[r["config"], f"{r['rms_a_b']:.3f}", f"{r['rms_a_w']:.3f}",
-                          f"{r['rms_tyre_rel']:.4f}", f"{1e3 * r['rms_travel']:.1f}",
-                          f"{1e3 * r['peak_travel']:.1f}", f"{r['mean_p_coil']:.2f}"]
-                         for r in rows if r["class"] == "C" and r["speed_m_s"] == 20.0]), "",
-        "Headline: per class and speed, the control law with the lowest weighted RMS body "
-        "acceleration and its changes against the passive damper (and the lowest of every "
-        "configuration, the constant voltages included):", "",
+        "**How to read the tables.** Each cell is the change against the passive damper [%], "
+        "computed per seed on the same road and then averaged: mean and 95 % Student-t "
+        f"confidence interval over the {seeds} seeds.  (n.s.) marks an interval that contains 0: "
+        "no significant difference from passive.", "",
+        "RMS W_k-weighted body acceleration (ISO 2631-1), passive in m/s2:", "", table("rms_a_w", ".3f"), "",
+        "RMS body acceleration (unweighted), passive in m/s2:", "", table("rms_a_b", ".3f"), "",
+        "RMS dynamic tyre load / static load, passive in [1]:", "", table("rms_tyre_rel", ".4f"), "",
+        "RMS suspension travel, passive in m:", "", table("rms_travel", ".4f"), "",
+        "Mean coil power [W] (mean and 95 % interval; the passive damper has no coil):", "", coil_table(), "",
+        "Headline: per class and speed, the control law with the lowest mean change of the W_k "
+        "RMS body acceleration; whether it beats the runner-up law (paired difference of their "
+        "changes, percentage points, interval excluding 0); the lowest configuration of all:", "",
         ride_headline_table(head), ""]
-    # which law wins where: comfort (W_k) and road holding (tyre load), laws only
-    wins = []
-    for metric, what in (("rms_a_w", "comfort (lowest W_k RMS a_b)"),
-                         ("rms_tyre_rel", "road holding (lowest RMS tyre load)")):
-        best = {}
-        for (_, c), v in itertools.product(ride.CLASSES, ride.SPEEDS):
-            cand = [r for r in rows if r["class"] == c and r["speed_m_s"] == v
-                    and r["config"] in ride.LAW_LABELS]
-            if cand:
-                best.setdefault(min(cand, key=lambda r: r[metric])["config"], []).append(
-                    f"{c} {v:g}")
-        wins.append(f"- {what}: " + "; ".join(f"**{k}** ({', '.join(v)})"
-                                               for k, v in best.items()))
-    lines += ["Which law wins where (among the four control laws):", "", *wins, ""]
+    ns = [f"{h['class']} {h['speed_m_s']:g}" for h in head if not h.get("beats_runner_up")]
+    lines += [("Not significant: the best law's comfort advantage over the runner-up in " + ", ".join(ns) + "."
+               if ns else "The best law beats the runner-up significantly in every cell."), ""]
     lines += [img(p, p.stem) for p in files]
-    lines += ["", "Numbers: `ride_metrics.csv`, `ride_headline.csv`.  What the numbers say "
-              "and how they compare with published skyhook MR results: docs/semi-active.md."]
+    lines += ["", "Numbers: `ride_metrics.csv` (every run), `ride_changes.csv` (every change with its "
+              "interval), `ride_headline.csv`.  What the numbers say and how they compare with "
+              "published skyhook MR results: docs/semi-active.md."]
     return Section("8. Semi-active control on random roads (ride comfort, road holding)",
                    "\n".join(lines), files)
 
 
+def _children_cpu() -> float:
+    """CPU seconds of this process's finished children and of this process (the runs are
+    fmu-master processes of Dask's worker processes)."""
+    import resource
+    c, s = resource.getrusage(resource.RUSAGE_CHILDREN), resource.getrusage(resource.RUSAGE_SELF)
+    return c.ru_utime + c.ru_stime + s.ru_utime + s.ru_stime
+
+
 def ride_headline_table(head) -> str:
+    ci = ride.ci_text
     return common.md_table(
-        ["class", "speed [m/s]", "best law (lowest W_k RMS a_b)", "RMS W_k a_b vs passive",
-         "RMS a_b vs passive", "RMS tyre load vs passive", "lowest of all (incl. constant u)",
-         "its W_k a_b / tyre load vs passive"],
-        [[h["class"], f"{h['speed_m_s']:g}", h["best"], f"{h['d_rms_a_w_pct']:+.1f} %",
-          f"{h['d_rms_a_b_pct']:+.1f} %", f"{h['d_rms_tyre_pct']:+.1f} %", h["best_overall"],
-          f"{h['overall_d_rms_a_w_pct']:+.1f} % / {h['overall_d_rms_tyre_pct']:+.1f} %"]
+        ["class", "speed [m/s]", "best law (W_k)", "W_k RMS a_b vs passive", "RMS a_b vs passive",
+         "RMS tyre load vs passive", "vs runner-up law [pp]", "lowest of all: W_k vs passive"],
+        [[h["class"], f"{h['speed_m_s']:g}", h["best"], ci(h["d_a_w_pct"], h["d_a_w_lo"], h["d_a_w_hi"]),
+          ci(h["d_a_b_pct"], h["d_a_b_lo"], h["d_a_b_hi"]), ci(h["d_tyre_pct"], h["d_tyre_lo"], h["d_tyre_hi"]),
+          (f"{h['runner_up']}: " + ci(h["vs_runner_up_pp"], h["vs_runner_up_lo"], h["vs_runner_up_hi"], unit="")
+           + ("" if h["beats_runner_up"] else " (n.s.)")) if h.get("runner_up") else "–",
+          f"{h['best_overall']}: " + ci(h["overall_d_a_w_pct"], h["overall_d_a_w_lo"], h["overall_d_a_w_hi"])]
          for h in head])
 
 
@@ -927,9 +945,11 @@ def closing_ride(ctx) -> str:
         return ""
     return "\n".join([
         "### Semi-active control (section 8)", "",
-        f"Per road class and speed, the best configuration's change of RMS body acceleration "
+        f"Per road class and speed, the best law's change of RMS body acceleration "
         f"(ISO 2631-1 W_k weighted and raw) and of RMS dynamic tyre load against the passive "
-        f"damper (seed {r['seed']}, {r['t_end']:g} s runs):", "",
+        f"damper: mean and 95 % interval over {r['seeds']} road seeds (paired: the same road for "
+        f"every damper), {r['t_end']:g} s runs; the study took {r['wall']:.1f} s wall and "
+        f"{r['cpu']:.1f} s CPU:", "",
         ride_headline_table(r["headline"]), ""])
 
 

@@ -13,6 +13,14 @@
 //!   exponential for the damper's Dahl state (`w = s + (w0 - s) exp(-rho xi)`), as the physics
 //!   computes it (`libm_expm1`, portable bits) and with glibc's `exp` (`glibc_exp`).
 //!
+//! * the ride study's system (docs/semi-active.md), `System::simulate` with ramp interpolation
+//!   as the study runs it: `ride_car_damper` (car + MR damper on the car's own bump road),
+//!   `ride_car_damper_road` (+ the road FMU, ISO 8608 class C, 20 m/s), `ride_car_damper_ctrl`
+//!   (+ the skyhook controller, the car's road) and `ride_all` (car + damper + controller +
+//!   road): the road's share of a coupled step is `ride_all - ride_car_damper_ctrl` (and
+//!   `ride_car_damper_road - ride_car_damper`), the controller's `ride_car_damper_ctrl -
+//!   ride_car_damper`.
+//!
 //! The physics of a step in-process (the model structs, no FMI) is measured by the overhead
 //! benches (`overhead_damper`, `overhead_car`: each FMU crate can be linked into one bench
 //! binary only); bench/report.py puts the figures side by side.
@@ -48,6 +56,41 @@ fn vr(s: &System, c: usize, name: &str) -> u32 {
 fn master(car: &Arc<Fmu>, damper: &Arc<Fmu>) -> f64 {
     let mut s = build(car, damper);
     let o = Options { t0: 0.0, t_end: ROUND as f64 * H, h: H, interpolation: Interpolation::Zoh, record: Record::None, every: 1 };
+    let tr = s.simulate(&o).expect("simulate");
+    assert_eq!(tr.steps, ROUND);
+    tr.cpu * 1e9 / ROUND as f64
+}
+
+/// The FMUs of the ride study's system.
+struct Ride {
+    car: Arc<Fmu>,
+    damper: Arc<Fmu>,
+    ctrl: Arc<Fmu>,
+    road: Arc<Fmu>,
+}
+
+/// One run of the ride study's system (with or without the controller and the road FMU),
+/// ramp interpolation: thread CPU ns per coupled step.
+fn ride(f: &Ride, ctrl: bool, road: bool) -> f64 {
+    let mut b = SystemBuilder::new().instance("car", &f.car).and_then(|b| b.instance("damper", &f.damper)).expect("instances");
+    b = b.connect("car.v_rel", "damper.v_rel").connect("damper.F", "car.F_d");
+    if ctrl {
+        b = b.instance("ctrl", &f.ctrl).expect("ctrl");
+        for (from, to) in [("car.v_b", "ctrl.v_b"), ("car.v_w", "ctrl.v_w"), ("car.v_rel", "ctrl.v_rel"), ("damper.w", "ctrl.w"), ("ctrl.u", "damper.u")] {
+            b = b.connect(from, to);
+        }
+        b = b.param("ctrl.law", "2");
+    } else {
+        b = b.param("damper.u", "1");
+    }
+    if road {
+        b = b.instance("road", &f.road).expect("road").connect("road.z_r", "car.z_r").param("car.road", "0");
+        b = b.param("road.kind", "5").param("road.iso_class", "3").param("road.speed", "20");
+    } else {
+        b = b.param("car.road", "1");
+    }
+    let mut s = b.build(0.0, Some(ROUND as f64 * H)).expect("build");
+    let o = Options { t0: 0.0, t_end: ROUND as f64 * H, h: H, interpolation: Interpolation::Ramp, record: Record::None, every: 1 };
     let tr = s.simulate(&o).expect("simulate");
     assert_eq!(tr.steps, ROUND);
     tr.cpu * 1e9 / ROUND as f64
@@ -157,11 +200,30 @@ fn main() {
     let reps = if quick() { 15 } else { 101 };
     let car = Fmu::load(dist().join("quarter_car.fmu")).expect("dist/quarter_car.fmu (run ./scripts/build)");
     let damper = Fmu::load(dist().join("mr_damper.fmu")).expect("dist/mr_damper.fmu");
+    let rf = Ride {
+        car: car.clone(),
+        damper: damper.clone(),
+        ctrl: Fmu::load(dist().join("semi_active_controller.fmu")).expect("dist/semi_active_controller.fmu"),
+        road: Fmu::load(dist().join("road.fmu")).expect("dist/road.fmu"),
+    };
     let load0 = load_average();
-    let names = ["master", "fmu_calls", "call_floor", "product_4x8", "libm_expm1", "glibc_exp"];
+    let names = [
+        "master", "fmu_calls", "call_floor", "product_4x8", "libm_expm1", "glibc_exp", "ride_car_damper", "ride_car_damper_road", "ride_car_damper_ctrl", "ride_all",
+    ];
     let mut samples: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     for r in 0..=reps {
-        let v = [master(&car, &damper), fmu_calls(&car, &damper), call_floor(&car, &damper), product_4x8(), exponential(true), exponential(false)];
+        let v = [
+            master(&car, &damper),
+            fmu_calls(&car, &damper),
+            call_floor(&car, &damper),
+            product_4x8(),
+            exponential(true),
+            exponential(false),
+            ride(&rf, false, false),
+            ride(&rf, false, true),
+            ride(&rf, true, false),
+            ride(&rf, true, true),
+        ];
         if r > 0 {
             for (s, x) in samples.iter_mut().zip(v) {
                 s.push(x);
@@ -190,6 +252,18 @@ fn main() {
         .zip(&samples)
         .map(|(n, s)| Json::obj(vec![("what", (*n).into()), ("ns_median", med(s).into()), ("ns_min", min(s).into())]))
         .collect();
+    // the ride system: the road's and the controller's share of a coupled step (paired per round)
+    let diff = |a: usize, b: usize| med(&samples[a].iter().zip(&samples[b]).map(|(x, y)| x - y).collect::<Vec<_>>());
+    let (road_share, road_alone, ctrl_share) = (diff(9, 8), diff(7, 6), diff(8, 6));
+    let per_fmu = med(&samples[6]) / 2.0;
+    eprintln!(
+        "ride system: road adds {road_share:.1} ns per step (with the controller; {road_alone:.1} without), the controller {ctrl_share:.1} ns, car + damper {:.1} ns ({per_fmu:.1} per FMU)",
+        med(&samples[6])
+    );
+    fields.push(("ride_road_share_ns", road_share.into()));
+    fields.push(("ride_road_share_no_ctrl_ns", road_alone.into()));
+    fields.push(("ride_ctrl_share_ns", ctrl_share.into()));
+    fields.push(("ride_car_damper_per_fmu_ns", per_fmu.into()));
     fields.push(("steps_per_round", ROUND.into()));
     fields.push(("reps", reps.into()));
     fields.push(("rows", Json::Arr(rows)));

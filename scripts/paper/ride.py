@@ -7,12 +7,15 @@ Every run is a coupled system of the packaged FMUs co-simulated by the Rust mast
 ``--interpolation ramp`` where an FMU provides output derivatives; the controller's voltage is
 held): ``road.z_r -> car.z_r`` (the car's ``road = 0``), ``car.v_rel -> damper.v_rel``,
 ``damper.F -> car.F_d``, and for a controlled run ``car.v_b, car.v_w, car.v_rel, damper.w ->
-controller`` and ``controller.u -> damper.u``. Runs go in parallel (``workers``), each writes
-its CSV in a temporary directory; metrics come from :mod:`paper.ride_metrics`.
+controller`` and ``controller.u -> damper.u``.
 
-The road of a (class, speed) pair is the same for every damper (same seed): the seed of a
-pair is ``seed + 100*class + speed`` (the study's reproducibility: one seed gives the study bit
-for bit; the master and the FMUs are deterministic).
+The study is the sweep spec ``studies/sweeps/ride.toml`` (the dampers are its ``[cases]``, the
+road class, speed and seed its grid) run by the one sweep engine (:mod:`sweeps.engine`: Dask,
+resume, Parquet); :func:`study` reads the Parquet back. Every damper of a (class, speed,
+seed) sees the same road, so each change against passive is paired by seed and given as the
+mean and the 95 % Student-t interval over the seeds (:func:`changes`, :func:`headline`).
+:func:`simulate` runs one configuration by hand (the tests' independent path to the same
+numbers; the study never calls it).
 """
 
 from __future__ import annotations
@@ -21,8 +24,6 @@ import itertools
 import os
 import subprocess
 import tempfile
-import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -139,41 +140,156 @@ def road_params(iso_class: int, speed: float, seed: int) -> dict:
             "seed": seed + 100 * iso_class + int(speed)}
 
 
-def study(seed: int = 1, t_end: float = 20.0, h: float = 1e-3, workers: int = 2,
-          classes=CLASSES, speeds=SPEEDS, cfgs=None, log=common.QUIET, keep_runs=True):
-    """Every (class, speed, configuration). Returns ``(rows, runs)``: one metrics row per run
-    and, if ``keep_runs``, ``{(letter, speed, label): run}`` (for the PSDs)."""
-    cfgs = cfgs or configs()
-    jobs = list(itertools.product(classes, speeds, cfgs))
-    static = static_load()
-    rows, runs = [], {}
-    t0 = time.monotonic()
-
-    def one(job):
-        (code, letter), speed, cfg = job
-        run = simulate(cfg, road_params(code, speed, seed), t_end, h)
-        return job, run
-
-    done = 0
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        for ((code, letter), speed, cfg), run in pool.map(one, jobs):
-            done += 1
-            m = metrics(run, static)
-            rows.append({"class": letter, "speed_m_s": speed, "config": cfg.label, **m})
-            if keep_runs:
-                runs[(letter, speed, cfg.label)] = run
-            el = time.monotonic() - t0
-            log(f"ride: {done}/{len(jobs)} class {letter} {speed:g} m/s {cfg.label}: "
-                f"a_w {m['rms_a_w']:.3f} m/s2, tyre {m['rms_tyre_rel']:.3f} "
-                f"({el:.0f} s elapsed, ~{el / done * (len(jobs) - done):.0f} s left)")
-    return rows, runs
+#: the ride study's sweep spec (the one runner: scripts/sweeps, Dask, resume, Parquet)
+SPEC = common.REPO / "studies" / "sweeps" / "ride.toml"
+#: default number of road seeds (replicates), their first value, the run length [s]
+SEEDS, FIRST_SEED, T_END = 8, 1, 63.0
+#: the study's metrics: sweep metric name -> (row key, label, unit)
+METRICS = {"a_w_rms": ("rms_a_w", "W_k RMS a_b", "m/s2"), "a_b_rms": ("rms_a_b", "RMS a_b", "m/s2"),
+           "tyre_rel_rms": ("rms_tyre_rel", "RMS tyre load", "1"),
+           "travel_rms": ("rms_travel", "RMS travel", "m"), "travel_peak": ("peak_travel", "peak travel", "m"),
+           "p_coil_mean": ("mean_p_coil", "mean coil power", "W")}
+#: the figures for which the sweep keeps time series (seed FIRST_SEED): (class, speed)
+PSD_CELLS = (("C", 20.0), ("B", 10.0), ("D", 30.0))
 
 
-def change_pct(rows, metric: str) -> dict:
-    """``{(class, speed, config): 100*(metric/passive - 1)}``."""
-    base = {(r["class"], r["speed_m_s"]): r[metric] for r in rows if r["config"] == "passive"}
-    return {(r["class"], r["speed_m_s"], r["config"]):
-            100.0 * (r[metric] / base[(r["class"], r["speed_m_s"])] - 1.0) for r in rows}
+def spec_for(seeds: int = SEEDS, t_end: float = T_END, h: float = 1e-3, first_seed: int = FIRST_SEED,
+             classes=CLASSES, speeds=SPEEDS, cases=None):
+    """The study's sweep spec (:data:`SPEC`) with these seeds, run length, step, roads and
+    cases (labels of :func:`configs`; default all)."""
+    import tomllib
+
+    from sweeps.spec import validate
+    raw = tomllib.loads(SPEC.read_text())
+    raw["simulation"].update(stop=float(t_end), step=float(h))
+    raw["grid"]["road.seed"] = list(range(first_seed, first_seed + seeds))
+    raw["grid"]["road.iso_class"] = [c for c, _ in classes]
+    raw["grid"]["road.speed"] = [float(v) for v in speeds]
+    raw["metrics"]["tyre_rel_rms"]["reference"] = static_load()
+    if cases is not None:
+        raw["cases"] = {k: v for k, v in raw["cases"].items() if k in cases}
+    letters = {letter: code for code, letter in CLASSES}
+    raw["output"]["timeseries"] = [{"road.seed": first_seed, "road.iso_class": letters[c], "road.speed": v}
+                                   for c, v in PSD_CELLS if letters[c] in raw["grid"]["road.iso_class"]
+                                   and v in raw["grid"]["road.speed"]] or False
+    return validate(raw, SPEC)
+
+
+def study(seeds: int = SEEDS, t_end: float = T_END, h: float = 1e-3, workers: int = 2, out=None,
+          first_seed: int = FIRST_SEED, classes=CLASSES, speeds=SPEEDS, cases=None, serial=False,
+          log=common.QUIET):
+    """Every (case, class, speed, seed) through the sweep engine (:mod:`sweeps.engine`, a Dask
+    LocalCluster of ``workers``, or ``serial``), results in ``OUT/results.parquet`` (``out``:
+    default ``out/sweeps/ride``). A folder that holds the same sweep is resumed (finished runs
+    are not run again); one that holds another is replaced. Returns ``(rows, series, summary)``:
+    one metrics row per run (``class``, ``speed_m_s``, ``seed``, ``config`` and the
+    :data:`METRICS` keys, ``None`` for a case without the variable), the kept time series
+    ``{(class, speed, config): columns}`` and the engine's summary."""
+    import json
+    import shutil
+
+    from sweeps import engine
+    spec = spec_for(seeds, t_end, h, first_seed, classes, speeds, cases)
+    out = Path(out) if out else common.REPO / "out" / "sweeps" / "ride"
+    manifest = out / "manifest.json"
+    resume = manifest.is_file() and json.loads(manifest.read_text()).get("digest") == spec.digest()
+    if out.exists() and not resume:
+        shutil.rmtree(out)
+    summary = engine.run(spec, out, master=master_binary(), serial=serial or workers <= 1, workers=workers,
+                         resume=resume, chunk=8, progress=False, log=log)
+    if "results" not in summary:
+        raise RuntimeError(f"the ride sweep did not finish ({summary}); run again to resume")
+    rows, series = from_parquet(out)
+    failed = [r for r in rows if r["status"] != "ok"]
+    if failed:
+        raise RuntimeError(f"{len(failed)} ride runs failed, e.g. {failed[0]['config']}: {failed[0]['error']}")
+    return rows, series, summary
+
+
+def from_parquet(out: Path):
+    """The study's rows and kept time series from a finished sweep folder."""
+    import pyarrow.parquet as pq
+    letter = dict(CLASSES)
+    rows, by_run = [], {}
+    for r in pq.read_table(Path(out) / "results.parquet").to_pylist():
+        row = {"class": letter[r["road.iso_class"]], "speed_m_s": float(r["road.speed"]), "seed": int(r["road.seed"]),
+               "config": r["case"], "status": r["status"], "error": r["error"]}
+        row.update({key: r[m] for m, (key, _, _) in METRICS.items()})
+        rows.append(row)
+        by_run[r["run"]] = row
+    series = {}
+    for p in sorted((Path(out) / "timeseries").glob("run_*.parquet")):
+        row = by_run[int(p.stem.split("_")[1])]
+        t = pq.read_table(p)
+        series[(row["class"], row["speed_m_s"], row["config"])] = {c: t.column(c).to_numpy() for c in t.column_names}
+    return rows, series
+
+
+# --- statistics over seeds (paired by seed: the same road for every damper) -------------------
+
+def t_quantile(p: float, dof: int) -> float:
+    """The Student-t quantile (scipy.stats.t)."""
+    from scipy.stats import t
+    return float(t.ppf(p, dof))
+
+
+def mean_ci(x, level: float = 0.95) -> tuple[float, float, float]:
+    """Mean and the two-sided Student-t confidence interval of the mean of ``x`` (n >= 2)."""
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    if n < 2:
+        raise ValueError(f"a confidence interval needs at least 2 values, got {n}")
+    m = float(np.mean(x))
+    half = t_quantile(0.5 + level / 2, n - 1) * float(np.std(x, ddof=1)) / np.sqrt(n)
+    return m, m - half, m + half
+
+
+def _cell(rows, letter, speed):
+    return [r for r in rows if r["class"] == letter and r["speed_m_s"] == speed]
+
+
+def paired_pct(rows, metric: str, letter: str, speed: float, config: str, against: str = "passive"):
+    """``{seed: 100 (metric[config] / metric[against] - 1)}``, each on the same road."""
+    here = _cell(rows, letter, speed)
+    base = {r["seed"]: r[metric] for r in here if r["config"] == against}
+    return {r["seed"]: 100.0 * (r[metric] / base[r["seed"]] - 1.0) for r in sorted(here, key=lambda r: r["seed"])
+            if r["config"] == config and r[metric] is not None and base.get(r["seed"])}
+
+
+def changes(rows, metrics=("rms_a_w", "rms_a_b", "rms_tyre_rel", "rms_travel", "peak_travel")) -> list[dict]:
+    """Every configuration's change against passive, per class, speed and metric: mean and 95 %
+    Student-t interval over the seeds of the paired per-seed changes [%], ``significant`` when
+    the interval excludes 0. The coil power (passive: none) is given as its mean and interval
+    in W (``unit = "W"``), not as a change."""
+    out = []
+    labels = list(dict.fromkeys(r["config"] for r in rows))
+    for (_, letter), speed in itertools.product(CLASSES, SPEEDS):
+        here = _cell(rows, letter, speed)
+        if not here:
+            continue
+        for lab in labels:
+            if lab == "passive":
+                continue
+            for metric in metrics:
+                d = list(paired_pct(rows, metric, letter, speed, lab).values())
+                if len(d) >= 2:
+                    m, lo, hi = mean_ci(d)
+                    out.append({"class": letter, "speed_m_s": speed, "config": lab, "metric": metric, "unit": "%",
+                                "n": len(d), "mean": m, "lo": lo, "hi": hi, "significant": lo > 0 or hi < 0})
+            p = [r["mean_p_coil"] for r in here if r["config"] == lab and r["mean_p_coil"] is not None]
+            if len(p) >= 2:
+                m, lo, hi = mean_ci(p)
+                out.append({"class": letter, "speed_m_s": speed, "config": lab, "metric": "mean_p_coil", "unit": "W",
+                            "n": len(p), "mean": m, "lo": lo, "hi": hi, "significant": lo > 0 or hi < 0})
+    return out
+
+
+def compare(rows, a: str, b: str, metric: str, letter: str, speed: float):
+    """Law ``a`` against law ``b`` on the same roads: the per-seed difference of their changes
+    against passive [percentage points], mean and 95 % interval."""
+    da, db = paired_pct(rows, metric, letter, speed, a), paired_pct(rows, metric, letter, speed, b)
+    d = [da[s] - db[s] for s in sorted(set(da) & set(db))]
+    return mean_ci(d)
 
 
 #: the closed-loop laws' labels (the headline's candidates)
@@ -181,47 +297,66 @@ LAW_LABELS = tuple(name for _, name in LAWS)
 
 
 def headline(rows) -> list[dict]:
-    """Per class and speed: the control law (of :data:`LAWS`) with the lowest W_k-weighted RMS
-    body acceleration and its changes against passive; and the configuration that is lowest
-    over every non-passive one (the constant voltages included)."""
-    da = change_pct(rows, "rms_a_w")
-    dr = change_pct(rows, "rms_a_b")
-    dt = change_pct(rows, "rms_tyre_rel")
+    """Per class and speed: the control law (of :data:`LAWS`) with the lowest mean change of
+    the W_k-weighted RMS body acceleration, its changes against passive (mean, interval), and
+    whether it beats the runner-up law (the interval of their paired difference excludes 0);
+    and the lowest configuration of all (constant voltages included)."""
+    ch = {(c["class"], c["speed_m_s"], c["config"], c["metric"]): c for c in changes(rows)}
     out = []
-    for (code, letter), speed in itertools.product(CLASSES, SPEEDS):
-        here = [r for r in rows if r["class"] == letter and r["speed_m_s"] == speed]
-        laws = [r for r in here if r["config"] in LAW_LABELS]
-        others = [r for r in here if r["config"] != "passive"]
+    for (_, letter), speed in itertools.product(CLASSES, SPEEDS):
+        laws = [lab for lab in LAW_LABELS if (letter, speed, lab, "rms_a_w") in ch]
         if not laws:
             continue
-        best = min(laws, key=lambda r: r["rms_a_w"])
-        overall = min(others, key=lambda r: r["rms_a_w"])
-        k, ko = (letter, speed, best["config"]), (letter, speed, overall["config"])
-        out.append({"class": letter, "speed_m_s": speed, "best": best["config"],
-                    "d_rms_a_w_pct": da[k], "d_rms_a_b_pct": dr[k], "d_rms_tyre_pct": dt[k],
-                    "best_overall": overall["config"], "overall_d_rms_a_w_pct": da[ko],
-                    "overall_d_rms_tyre_pct": dt[ko]})
+        order = sorted(laws, key=lambda lab: ch[(letter, speed, lab, "rms_a_w")]["mean"])
+        best = order[0]
+        others = sorted({k[2] for k in ch if k[:2] == (letter, speed) and k[3] == "rms_a_w"},
+                        key=lambda lab: ch[(letter, speed, lab, "rms_a_w")]["mean"])
+        h = {"class": letter, "speed_m_s": speed, "best": best, "runner_up": order[1] if len(order) > 1 else "",
+             "best_overall": others[0]}
+        for metric, key in (("rms_a_w", "a_w"), ("rms_a_b", "a_b"), ("rms_tyre_rel", "tyre")):
+            c = ch[(letter, speed, best, metric)]
+            h.update({f"d_{key}_pct": c["mean"], f"d_{key}_lo": c["lo"], f"d_{key}_hi": c["hi"]})
+        c = ch[(letter, speed, others[0], "rms_a_w")]
+        h.update({"overall_d_a_w_pct": c["mean"], "overall_d_a_w_lo": c["lo"], "overall_d_a_w_hi": c["hi"]})
+        if len(order) > 1:
+            m, lo, hi = compare(rows, best, order[1], "rms_a_w", letter, speed)
+            h.update({"vs_runner_up_pp": m, "vs_runner_up_lo": lo, "vs_runner_up_hi": hi,
+                      "beats_runner_up": hi < 0})
+        out.append(h)
     return out
+
+
+def ci_text(m: float, lo: float, hi: float, unit: str = " %", fmt: str = "+.1f") -> str:
+    """``-13.6 % [-15.0, -12.1]`` (mean and 95 % interval)."""
+    return f"{m:{fmt}}{unit} [{lo:{fmt}}, {hi:{fmt}}]"
 
 
 # --- figures ---------------------------------------------------------------------------------
 
 def plot_scatter(rows, path: Path, title: str) -> Path:
+    """Comfort against road holding: per configuration and road, the mean change against
+    passive of the RMS tyre load (x) and of the W_k RMS body acceleration (y), with their 95 %
+    intervals over the seeds as error bars; one panel per speed."""
     import matplotlib.pyplot as plt
 
-    labels = list(dict.fromkeys(r["config"] for r in rows))
+    ch = {(c["class"], c["speed_m_s"], c["config"], c["metric"]): c for c in changes(rows)}
+    labels = [lab for lab in dict.fromkeys(r["config"] for r in rows) if lab != "passive"]
     markers = dict(zip(labels, "osD^v<>ph*"))
     colors = {"B": "#1f77b4", "C": "#ff7f0e", "D": "#2ca02c"}
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.3), layout="constrained")
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.6), layout="constrained")
     for ax, speed in zip(axes, SPEEDS):
-        for r in rows:
-            if r["speed_m_s"] != speed:
+        for (_, letter), lab in itertools.product(CLASSES, labels):
+            a, t = ch.get((letter, speed, lab, "rms_a_w")), ch.get((letter, speed, lab, "rms_tyre_rel"))
+            if not a or not t:
                 continue
-            ax.scatter(r["rms_tyre_rel"], r["rms_a_w"], marker=markers[r["config"]],
-                       color=colors[r["class"]], s=36, edgecolor="k", linewidth=0.4)
-        ax.set(xscale="log", yscale="log", xlabel="RMS dynamic tyre load / static load",
-               ylabel="RMS W_k body acceleration [m/s$^2$]", title=f"{speed:g} m/s")
-        ax.grid(True, which="both", alpha=0.3)
+            ax.errorbar(t["mean"], a["mean"], xerr=[[t["mean"] - t["lo"]], [t["hi"] - t["mean"]]],
+                        yerr=[[a["mean"] - a["lo"]], [a["hi"] - a["mean"]]], fmt=markers[lab], color=colors[letter],
+                        ms=5, mec="k", mew=0.4, elinewidth=0.8, capsize=1.5)
+        ax.axhline(0, color="k", lw=0.6)
+        ax.axvline(0, color="k", lw=0.6)
+        ax.set(xlabel="RMS dynamic tyre load vs passive [%]", ylabel="W_k RMS body acceleration vs passive [%]",
+               title=f"{speed:g} m/s")
+        ax.grid(True, alpha=0.3)
     for lab in labels:
         axes[0].scatter([], [], marker=markers[lab], color="w", edgecolor="k", label=lab)
     for c, col in colors.items():

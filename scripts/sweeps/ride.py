@@ -8,6 +8,7 @@ so its transient is gone too). Spec examples::
     a_w_rms   = { kind = "rms_wk", column = "car.a_b", warmup = 3.0 }
     tyre_rel  = { kind = "rms_relative", column = "car.F_tyre", reference = 3783.4, warmup = 3.0 }
     p_coil    = { kind = "mean", column = "damper.P_coil", warmup = 3.0 }
+    travel_pk = { kind = "peak_after", column = "car.x_rel", warmup = 3.0 }
 """
 from __future__ import annotations
 
@@ -51,3 +52,9 @@ def rms_relative(t, cols, column, reference=1.0, warmup=0.0):
 def mean(t, cols, column, warmup=0.0):
     """mean of the column on t >= warmup (e.g. the coil power)."""
     return float(np.mean(_after(t, cols[column], warmup)))
+
+
+@register("peak_after", options=("warmup",))
+def peak_after(t, cols, column, warmup=0.0):
+    """max |x| on t >= warmup (e.g. the peak suspension travel after the start)."""
+    return ride_metrics.peak(_after(t, cols[column], warmup))

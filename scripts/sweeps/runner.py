@@ -32,18 +32,40 @@ class Job:
     parameters: tuple[tuple[str, object], ...]
     record: tuple[str, ...]
     metrics: tuple[tuple[str, tuple[tuple[str, object], ...]], ...]   # (name, ((option, value), ...))
-    timeseries: bool
+    timeseries: bool | tuple
     timeout_s: float = 600.0
     # `fmu-master --fmu-cache`: "auto" = a folder in the worker's own temporary directory (each
     # FMU unzipped once per machine, not once per run), None = a temporary folder per run
     fmu_cache: str | None = "auto"
+    # ``[cases]``: (name, system_args, parameters, record) per variant of the system; a run's
+    # ``case`` parameter picks one (its own FMUs, connections, parameters, recorded columns)
+    cases: tuple = ()
 
     @staticmethod
     def from_spec(spec, master: str) -> "Job":
         return Job(master=str(master), system_args=tuple(spec.system_args), start=spec.start, stop=spec.stop,
                    step=spec.step, interpolation=spec.interpolation, parameters=tuple(spec.parameters.items()),
                    record=tuple(spec.record), metrics=tuple((n, tuple(m.items())) for n, m in spec.metrics.items()),
-                   timeseries=spec.timeseries)
+                   timeseries=spec.timeseries if isinstance(spec.timeseries, bool)
+                   else tuple(tuple(f.items()) for f in spec.timeseries),
+                   cases=tuple((c.name, tuple(c.system_args), tuple(c.parameters.items()), tuple(c.record))
+                               for c in spec.cases))
+
+    def variant(self, params: dict) -> tuple[tuple[str, ...], tuple, tuple[str, ...], dict]:
+        """``(system_args, parameters, record, the run's own parameters)`` of this run: its
+        case's, else the spec's."""
+        if not self.cases:
+            return self.system_args, self.parameters, self.record, params
+        name = params.get("case")
+        for c, args, fixed, record in self.cases:
+            if c == name:
+                return args, fixed, record, {k: v for k, v in params.items() if k != "case"}
+        raise KeyError(f"no case {name!r} in this sweep")
+
+    def keeps_series(self, params: dict) -> bool:
+        if isinstance(self.timeseries, bool):
+            return self.timeseries
+        return any(all(params.get(k) == v for k, v in f) for f in self.timeseries)
 
 
 def text(x) -> str:
@@ -56,13 +78,14 @@ def text(x) -> str:
 
 
 def command(job: Job, params: dict, csv: Path) -> list[str]:
-    cmd = [job.master, "simulate", *job.system_args, "--start", text(job.start), "--stop", text(job.stop),
-           "--step", text(job.step), "--interpolation", job.interpolation, "--record", ",".join(job.record),
+    system_args, fixed, record, params = job.variant(params)
+    cmd = [job.master, "simulate", *system_args, "--start", text(job.start), "--stop", text(job.stop),
+           "--step", text(job.step), "--interpolation", job.interpolation, "--record", ",".join(record),
            "--output", str(csv), "--quiet"]
     if job.fmu_cache:
         cache = job.fmu_cache if job.fmu_cache != "auto" else os.path.join(tempfile.gettempdir(), f"fmu-master-cache-{os.getuid()}")
         cmd += ["--fmu-cache", cache]
-    for n, v in list(job.parameters) + list(params.items()):
+    for n, v in list(fixed) + list(params.items()):
         cmd += ["--param", f"{n}={text(v)}"]
     return cmd
 
@@ -114,6 +137,9 @@ def execute(job: Job, run_id: int, params: dict) -> dict:
     for name, opts in job.metrics:
         opts = dict(opts)
         m = metric_registry.REGISTRY[opts.pop("kind")]
+        if any(opts[c] not in cols for c in m.columns):  # a case without that variable (e.g. no coil)
+            row["metrics"][name] = None
+            continue
         try:
             value = float(m.fn(t, cols, **opts))
         except Exception as e:  # a metric's failure is this run's failure, not the sweep's
@@ -121,7 +147,7 @@ def execute(job: Job, run_id: int, params: dict) -> dict:
         if not np.isfinite(value):
             return {**row, "metrics": {}, "status": "failed", "error": f"metric {name} is not finite ({value})"}
         row["metrics"][name] = value
-    if job.timeseries:
+    if job.keeps_series(params):
         row["series"] = {h: cols[h] for h in header}
     return row
 

@@ -24,6 +24,12 @@ Layout (studies/sweeps/example.toml is a complete example; docs/sweeps.md the re
     [output]
     timeseries = false          # also keep every run's recorded time series
     record = ["car.a_b"]        # extra columns to record (the metrics' columns always are)
+    # timeseries = [{ "damper.u" = 0.0 }]   # or: keep the series of the matching runs only
+    [cases]                     # optional, system.fmus only: named variants of the system, a
+                                # grid axis `case` (slowest); each may replace or add FMUs,
+                                # drop instances (with their connections), set parameters
+    # passive = { fmus = { damper = "dist/passive_damper.fmu" }, drop = ["ctrl"] }
+    # skyhook = { parameters = { "ctrl.law" = 2 } }
 
 Every axis (``parameters``, ``grid``, ``random``) is a generic ``<instance>.<variable>`` of the
 system: a control law, a road class, a speed or a road seed are parameters of the FMU
@@ -47,7 +53,7 @@ import numpy as np
 
 from . import metrics as metric_registry
 
-TOP_KEYS = {"name", "seed", "system", "simulation", "parameters", "grid", "random", "metrics", "output"}
+TOP_KEYS = {"name", "seed", "system", "cases", "simulation", "parameters", "grid", "random", "metrics", "output"}
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")
 
 
@@ -81,12 +87,20 @@ class Spec:
     samples: int
     metrics: dict[str, dict]
     record: list[str]
-    timeseries: bool
+    timeseries: bool | list
     raw: dict = field(repr=False, default_factory=dict)
+    #: ``[cases]``: named variants of the system, a grid axis ``case`` varying slowest
+    cases: list = field(default_factory=list)
 
     @property
     def n_runs(self) -> int:
-        return math.prod(len(v) for v in self.grid.values()) * self.samples
+        return math.prod(len(v) for v in self.grid.values()) * self.samples * max(1, len(self.cases))
+
+    def keeps_series(self, params: dict) -> bool:
+        """Whether ``output.timeseries`` keeps this run's recorded columns."""
+        if isinstance(self.timeseries, bool):
+            return self.timeseries
+        return any(all(params.get(k) == v for k, v in f.items()) for f in self.timeseries)
 
     def digest(self) -> str:
         """Hash of everything that defines the runs' results (resume refuses another spec)."""
@@ -95,14 +109,17 @@ class Spec:
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
     def axes(self) -> list[str]:
-        return list(self.grid) + [k for k in self.random if k not in self.grid]
+        return (["case"] if self.cases else []) + list(self.grid) + [k for k in self.random if k not in self.grid]
 
     def runs(self):
         """Every run as ``(run_id, {name: value})``: grid-major, then sample index; the random
         draws of run ``i`` come from ``SeedSequence([seed, i])`` alone (any order, any worker)."""
         names = list(self.grid)
+        axes = [self.grid[n] for n in names]
+        if self.cases:
+            names, axes = ["case"] + names, [[c.name for c in self.cases]] + axes
         run_id = 0
-        for combo in itertools.product(*(self.grid[n] for n in names)):
+        for combo in itertools.product(*axes):
             for _ in range(self.samples):
                 p = dict(zip(names, combo))
                 if self.random:
@@ -247,6 +264,71 @@ def _unknown(d: dict, allowed, where: str):
             raise SpecError(f"{where}{k}: unknown field (allowed: {', '.join(sorted(allowed))})")
 
 
+def _fmu_system(paths: dict[str, Path], pairs, where: str = "") -> tuple[dict[str, dict[str, Variable]], list[str]]:
+    """Instances and the master's arguments of FMUs ``paths`` connected by ``pairs``
+    (``(output, input, field)``)."""
+    instances, args = {}, []
+    for inst, p in paths.items():
+        instances[inst] = _fmu_variables(p.read_bytes(), f"{where}system.fmus.{inst}")
+        args += ["--fmu", f"{inst}={p}"]
+    for a_name, b_name, fld in pairs:
+        fld = where + fld
+        a = _lookup(instances, a_name, fld, settable=False)
+        b = _lookup(instances, b_name, fld, settable=True)
+        if a.causality != "output" or b.causality != "input":
+            raise SpecError(f"{fld}: {a_name} must be an output and {b_name} an input")
+        args += ["--connect", f"{a_name}={b_name}"]
+    return instances, args
+
+
+@dataclass
+class Case:
+    """One variant of the system (``[cases]``): its FMUs, connections and parameters."""
+    name: str
+    system_args: tuple[str, ...]
+    instances: dict
+    parameters: dict
+    record: tuple[str, ...]
+
+
+def _cases(raw_cases, spec_dir: Path, paths, pairs, base_parameters: dict) -> list[Case]:
+    """``[cases]``: name = { fmus = {inst = "file.fmu"} (replaced or added instances),
+    drop = ["inst", ...] (removed, with their connections), parameters = {...} }."""
+    if not isinstance(raw_cases, dict) or not raw_cases:
+        raise SpecError("cases: expected a table of named variants of the system")
+    if paths is None:
+        raise SpecError("cases: only with system.fmus (an SSP's system is fixed)")
+    out = []
+    for name, c in raw_cases.items():
+        fld = f'cases."{name}"'
+        if not isinstance(c, dict):
+            raise SpecError(f"{fld}: expected {{ fmus = {{...}}, drop = [...], parameters = {{...}} }}")
+        _unknown(c, {"fmus", "drop", "parameters"}, f"{fld}.")
+        drop = c.get("drop", [])
+        if not isinstance(drop, list) or any(d not in paths for d in drop):
+            raise SpecError(f"{fld}.drop: expected a list of instances of system.fmus ({', '.join(paths)}), got {drop!r}")
+        mine = {k: v for k, v in paths.items() if k not in drop}
+        fm = c.get("fmus", {})
+        if not isinstance(fm, dict):
+            raise SpecError(f"{fld}.fmus: expected a table instance = \"file.fmu\"")
+        for inst, f in fm.items():
+            if "." in inst or not inst:
+                raise SpecError(f"{fld}.fmus.{inst}: an instance name has no dot")
+            mine[inst] = _resolve(f, spec_dir, f"{fld}.fmus.{inst}")
+        kept = [(a, b, f) for a, b, f in pairs if a.split(".", 1)[0] in mine and b.split(".", 1)[0] in mine]
+        instances, args = _fmu_system(mine, kept, f"{fld}: ")
+        params = {n: v for n, v in base_parameters.items() if n.split(".", 1)[0] in mine}
+        for n, x in _table(c, "parameters").items():
+            pf = f'{fld}.parameters."{n}"'
+            params[n] = _check_value(x, _lookup(instances, n, pf, True), pf)
+        out.append(Case(str(name), tuple(args), instances, params, ()))
+    return out
+
+
+def _case_files(c: Case) -> list[Path]:
+    return [Path(a.split("=", 1)[1]) for k, a in enumerate(c.system_args) if k > 0 and c.system_args[k - 1] == "--fmu"]
+
+
 def load(path) -> Spec:
     path = Path(path)
     if not path.is_file():
@@ -273,33 +355,29 @@ def validate(raw: dict, path: Path) -> Spec:
         ssp = _resolve(system["ssp"], spec_dir, "system.ssp")
         instances = _ssp_instances(ssp, "system.ssp")
         system_args, files = [str(ssp)], [ssp]
+        paths, pairs = None, []
         if "connections" in system:
             raise SpecError("system.connections: only with system.fmus (an SSP has its own)")
     else:
         fmus = system.get("fmus")
         if not isinstance(fmus, dict) or not fmus:
             raise SpecError("system.fmus: expected a table instance = \"file.fmu\"")
-        instances, system_args, files = {}, [], []
+        paths = {}
         for inst, f in fmus.items():
             if "." in inst or not inst:
                 raise SpecError(f"system.fmus.{inst}: an instance name has no dot")
-            p = _resolve(f, spec_dir, f"system.fmus.{inst}")
-            instances[inst] = _fmu_variables(p.read_bytes(), f"system.fmus.{inst}")
-            system_args += ["--fmu", f"{inst}={p}"]
-            files.append(p)
+            paths[inst] = _resolve(f, spec_dir, f"system.fmus.{inst}")
         conns = system.get("connections", [])
         if not isinstance(conns, list):
             raise SpecError("system.connections: expected a list of \"a.y -> b.u\"")
+        pairs = []
         for k, c in enumerate(conns):
-            fld = f"system.connections[{k}]"
             parts = [s.strip() for s in str(c).replace("->", "=").split("=")] if isinstance(c, str) else []
             if len(parts) != 2:
-                raise SpecError(f"{fld}: expected \"a.y -> b.u\", got {c!r}")
-            a = _lookup(instances, parts[0], fld, settable=False)
-            b = _lookup(instances, parts[1], fld, settable=True)
-            if a.causality != "output" or b.causality != "input":
-                raise SpecError(f"{fld}: {parts[0]} must be an output and {parts[1]} an input")
-            system_args += ["--connect", f"{parts[0]}={parts[1]}"]
+                raise SpecError(f"system.connections[{k}]: expected \"a.y -> b.u\", got {c!r}")
+            pairs.append((parts[0], parts[1], f"system.connections[{k}]"))
+        instances, system_args = _fmu_system(paths, pairs)
+        files = list(paths.values())
 
     # simulation
     sim = _table(raw, "simulation")
@@ -380,8 +458,13 @@ def validate(raw: dict, path: Path) -> Spec:
     out = _table(raw, "output")
     _unknown(out, {"timeseries", "record"}, "output.")
     timeseries = out.get("timeseries", False)
-    if not isinstance(timeseries, bool):
-        raise SpecError(f"output.timeseries: expected true or false, got {timeseries!r}")
+    if isinstance(timeseries, list):  # keep the series of the runs that match one of these tables
+        for k, f in enumerate(timeseries):
+            if not isinstance(f, dict) or not f or any(n not in grid and n != "case" and n not in random for n in f):
+                raise SpecError(f"output.timeseries[{k}]: expected a table of swept axes and values, got {f!r}")
+        timeseries = [dict(f) for f in timeseries]
+    elif not isinstance(timeseries, bool):
+        raise SpecError(f"output.timeseries: expected true, false or a list of axis tables, got {timeseries!r}")
     record: list[str] = []
     extra = out.get("record", [])
     if not isinstance(extra, list):
@@ -422,9 +505,21 @@ def validate(raw: dict, path: Path) -> Spec:
     if not record:
         raise SpecError("output.record: nothing to record")
 
+    cases = []
+    if "cases" in raw:
+        cases = _cases(raw["cases"], spec_dir, paths, pairs, parameters)
+        for c in cases:
+            for n in list(grid) + list(random):
+                _lookup(c.instances, n, f'cases."{c.name}": axis "{n}"', True)
+            rec = tuple(r for r in record if r.split(".", 1)[0] in c.instances and r.split(".", 1)[1] in c.instances[r.split(".", 1)[0]])
+            c.record = rec
+        files += [p for c in cases for p in _case_files(c)]
+        if any(n == "case" for n in grid):
+            raise SpecError('grid."case": the name is taken by [cases]')
     spec = Spec(path=path, name=name, seed=seed, system_args=system_args, system_files=files, instances=instances,
                 start=start, stop=stop, step=step, interpolation=interpolation, parameters=parameters, grid=grid,
-                random=random, samples=samples, metrics=mets, record=record, timeseries=timeseries, raw=raw)
+                random=random, samples=samples, metrics=mets, record=record, timeseries=timeseries, raw=raw,
+                cases=cases)
     if spec.n_runs > 10**8:
         raise SpecError(f"grid: {spec.n_runs} runs is more than 1e8")
     return spec

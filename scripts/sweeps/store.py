@@ -89,6 +89,9 @@ class Store:
                 "status": pa.array([rows[i]["status"] for i in ids], pa.string()),
                 "error": pa.array([rows[i]["error"] for i in ids], pa.string())}
         for a in spec.axes():
+            if a == "case":
+                cols[a] = pa.array([params[i][a] for i in ids], pa.string())
+                continue
             inst, var = a.split(".", 1)
             typ = ARROW[spec.instances[inst][var].type]
             cols[a] = pa.array([params[i][a] for i in ids], typ)

@@ -31,6 +31,8 @@ Run under Debian's ``qemu-aarch64`` (user mode, Debian's AArch64 glibc 2.36 from
   ``BINARY_DIR``) prints the same CSV, byte for byte, as the linux64 ``fmu-master`` on the
   shipped SSP. The physics uses the pure-Rust ``libm`` crate and Rust does not contract
   ``a*b+c`` into FMA, so identical bits are expected;
+* the road FMU's random profile with the quarter car (20 s, ramp) on both emulated CPUs: the
+  same CSV bytes as linux64 (the road is in no SSP of ``dist/``);
 * the reliability suites built for AArch64 (``reliability_bad_inputs``, ``reliability_state``,
   ``reliability_fuzz``'s corpus replay: both interfaces, every FMI function, hostile
   arguments and FMU-state bytes) on FMU copies holding the AArch64 ``.so``, under
@@ -356,6 +358,39 @@ def test_master_under_qemu_equals_linux64_bit_for_bit(ssp, mode, cpu, linux64_cs
          f"{lin[different[0]] if different else ''} / {a64[different[0]] if different else ''}")
     report(f"aarch64 fmu-master under qemu -cpu {cpu} vs linux64, {ssp.stem} ({mode}): {len(lin) - 1} rows "
            f"x {lin[0].count(',') + 1} columns byte-identical")
+
+
+@pytest.mark.parametrize("cpu", QEMU_CPUS)
+def test_road_under_qemu_equals_linux64_bit_for_bit(cpu, master, tmp_path, report):
+    """The road FMU's random profile (FFT table and Hermite interpolation, fmu-road/src/sampled.rs)
+    coupled to the quarter car, 20 s at 1 ms, ramp: the AArch64 libraries under qemu print the
+    same CSV, byte for byte, as the linux64 ones (tolerance: none)."""
+    fmus = {"car": FMUS["quarter_car"], "road": FMUS["road"]}
+    a64 = {}
+    for name, path in fmus.items():
+        a64[name] = tmp_path / f"a64_{path.name}"
+        a64[name].write_bytes(aarch64_fmu(_need(path).read_bytes()))
+    args = ["simulate", "--connect", "road.z_r=car.z_r", "--param", "car.road=0", "--param", "road.kind=5",
+            "--param", "road.iso_class=4", "--param", "road.speed=30", "--param", "road.seed=11",
+            "--param", "road.x_start=500", "--start", "0", "--stop", "20", "--step", "1e-3",
+            "--interpolation", "ramp", "--record", "road.z_r,road.dz_r,car.z_b,car.a_b", "--quiet"]
+    lin_csv, a64_csv = tmp_path / "linux64.csv", tmp_path / "aarch64.csv"
+    r = subprocess.run([str(master), *args, *[x for n, p in fmus.items() for x in ("--fmu", f"{n}={p}")],
+                        "--output", str(lin_csv)], capture_output=True, text=True, timeout=QEMU_TIMEOUT)
+    assert r.returncode == 0, r.stderr[-3000:]
+    try:
+        r = subprocess.run([qemu(), "-cpu", cpu, "-L", str(SYSROOT), str(_need(MASTER)), *args,
+                            *[x for n, p in a64.items() for x in ("--fmu", f"{n}={p}")], "--output", str(a64_csv)],
+                           capture_output=True, text=True, timeout=QEMU_TIMEOUT, check=False)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"fmu-master under qemu-aarch64 did not finish in {QEMU_TIMEOUT} s")
+    assert r.returncode == 0, f"AArch64 fmu-master under qemu failed ({r.returncode}):\n{r.stderr[-3000:]}"
+    lin, a = lin_csv.read_text().splitlines(), a64_csv.read_text().splitlines()
+    assert len(lin) == 20002 and lin[0] == a[0]
+    different = [i for i, (x, y) in enumerate(zip(lin, a)) if x != y]
+    assert len(lin) == len(a) and not different, \
+        f"{len(different)} rows differ ({largest_difference(lin_csv, a64_csv)}); first: {lin[different[0]]} / {a[different[0]]}"
+    report(f"road + car under qemu -cpu {cpu} vs linux64: {len(lin) - 1} rows byte-identical")
 
 
 @pytest.fixture(scope="module")

@@ -6,9 +6,12 @@
   analog gain from 1 to 16 Hz;
 * RMS, peak and the H1 transmissibility of a known linear system (a first-order low-pass,
   within 3 % below its corner);
-* a reduced study (class C, 20 m/s, passive / MR 0 V / skyhook, 6 s): finite metrics, the same
-  numbers for the same seed, other numbers for another seed, the MR damper at 0 V draws no
-  coil power and the skyhook law does.
+* a reduced study through the sweep engine (class C, 20 m/s, passive / MR 0 V / skyhook, 3
+  seeds, 6 s): finite metrics, the same numbers for the same seed, other numbers for another
+  seed, the same bits as one run by hand; the MR damper at 0 V draws no coil power, the skyhook
+  law does, the passive damper has none (null);
+* the statistics: Student-t quantiles against the table, an interval by hand and its coverage
+  (95 +- 1 % over 4000 samples), changes paired by seed on synthetic rows (significant and not).
 """
 
 from __future__ import annotations
@@ -56,37 +59,96 @@ def test_rms_peak_and_transmissibility():
 
 
 @pytest.fixture(scope="module")
-def reduced():
-    cfgs = [c for c in ride.configs() if c.label in ("passive", "MR 0 V", "skyhook")]
-    kw = dict(t_end=6.0, h=1e-3, workers=2, classes=((3, "C"),), speeds=(20.0,), cfgs=cfgs,
-              keep_runs=False)
-    return ride.study(seed=1, **kw)[0], ride.study(seed=1, **kw)[0], ride.study(seed=2, **kw)[0]
+def reduced(tmp_path_factory):
+    """The reduced study through the sweep engine (class C, 20 m/s, passive / MR 0 V /
+    skyhook, 3 seeds, 6 s): twice with seed 1 (the second in another folder), once from seed 2."""
+    kw = dict(seeds=3, t_end=6.0, h=1e-3, workers=2, classes=((3, "C"),), speeds=(20.0,),
+              cases=("passive", "MR 0 V", "skyhook"))
+    tmp = tmp_path_factory.mktemp("ride")
+    return tuple(ride.study(first_seed=s, out=tmp / f"r{k}", **kw)[0] for k, s in enumerate((1, 1, 2)))
 
 
 def test_reduced_study_is_reproducible_from_its_seed(reduced):
     a, b, c = reduced
-    assert [r["config"] for r in a] == ["passive", "MR 0 V", "skyhook"]
+    assert [r["config"] for r in a] == ["passive"] * 3 + ["MR 0 V"] * 3 + ["skyhook"] * 3
+    assert [r["seed"] for r in a] == [1, 2, 3] * 3 and [r["seed"] for r in c] == [2, 3, 4] * 3
     assert a == b
+    # seeds 2 and 3 are in both: the same road gives the same numbers, seed 1 another road
+    assert [r for r in a if r["seed"] > 1] == [r for r in c if r["seed"] < 4]
     assert all(ra["rms_a_w"] != rc["rms_a_w"] for ra, rc in zip(a, c))
     for r in a:
         for k, v in r.items():
-            if k.startswith(("rms", "peak", "mean")):
+            if k.startswith(("rms", "peak")):
                 assert np.isfinite(v) and v >= 0, (r["config"], k, v)
-    by = {r["config"]: r for r in a}
-    assert by["passive"]["mean_p_coil"] == 0.0 and by["MR 0 V"]["mean_p_coil"] == 0.0
-    assert by["skyhook"]["mean_p_coil"] > 0.0
+    by = {(r["config"], r["seed"]): r for r in a}
+    assert by[("passive", 1)]["mean_p_coil"] is None   # the passive damper has no coil
+    assert by[("MR 0 V", 1)]["mean_p_coil"] == 0.0 and by[("skyhook", 1)]["mean_p_coil"] > 0.0
     # the W_k weighting lowers the RMS of a car's body acceleration (power near the 1 Hz body
     # mode, weighted ~0.5)
     assert all(r["rms_a_w"] < r["rms_a_b"] for r in a)
 
 
-def test_headline_picks_the_lowest_weighted_acceleration(reduced):
+def test_the_sweep_runs_equal_the_single_run_helper(reduced):
+    """The study's numbers (sweep engine, Parquet) against one run by hand (ride.simulate and
+    ride_metrics.run_metrics) on the same road: equal to the last bit."""
+    row = next(r for r in reduced[0] if r["config"] == "skyhook" and r["seed"] == 2)
+    cfg = next(c for c in ride.configs() if c.label == "skyhook")
+    run = ride.simulate(cfg, {"kind": 5, "iso_class": 3, "speed": 20.0, "seed": 2}, 6.0, 1e-3)
+    want = ride.metrics(run, ride.static_load())
+    assert {k: row[k] for k in want} == want
+
+
+def test_headline_picks_the_lowest_mean_change(reduced):
     rows = reduced[0]
     head = ride.headline(rows)
-    assert len(head) == 1
-    best = min((r for r in rows if r["config"] in ride.LAW_LABELS), key=lambda r: r["rms_a_w"])
-    assert head[0]["best"] == best["config"] == "skyhook"
-    overall = min((r for r in rows if r["config"] != "passive"), key=lambda r: r["rms_a_w"])
-    assert head[0]["best_overall"] == overall["config"]
-    base = next(r for r in rows if r["config"] == "passive")
-    assert head[0]["d_rms_a_w_pct"] == pytest.approx(100 * (best["rms_a_w"] / base["rms_a_w"] - 1))
+    assert len(head) == 1 and head[0]["best"] == "skyhook" and head[0]["runner_up"] == ""
+    d = [100 * (s["rms_a_w"] / p["rms_a_w"] - 1) for s, p in
+         zip([r for r in rows if r["config"] == "skyhook"], [r for r in rows if r["config"] == "passive"])]
+    assert head[0]["d_a_w_pct"] == pytest.approx(np.mean(d))
+    assert head[0]["d_a_w_lo"] < np.mean(d) < head[0]["d_a_w_hi"]
+    overall = min(("MR 0 V", "skyhook"), key=lambda lab: np.mean(list(ride.paired_pct(rows, "rms_a_w", "C", 20.0, lab).values())))
+    assert head[0]["best_overall"] == overall
+
+
+# --- the confidence intervals ------------------------------------------------------------------
+
+def test_t_quantiles_are_the_tabulated_values():
+    """Student-t 97.5 % quantiles against the standard table (4 digits)."""
+    for dof, q in ((1, 12.706), (2, 4.303), (4, 2.776), (7, 2.365), (10, 2.228), (30, 2.042)):
+        assert ride.t_quantile(0.975, dof) == pytest.approx(q, abs=6e-4), dof
+
+
+def test_mean_ci_by_hand_and_its_coverage():
+    """[1..5]: mean 3, s = 1.5811, t(0.975, 4) = 2.7764: 3 +- 1.9632. Over 4000 samples of 8
+    normal values the 95 % interval covers the true mean in 95 +- 1 % of the cases (binomial
+    standard deviation 0.34 %)."""
+    m, lo, hi = ride.mean_ci([1, 2, 3, 4, 5])
+    assert m == 3 and lo == pytest.approx(3 - 1.96324, abs=1e-4) and hi == pytest.approx(3 + 1.96324, abs=1e-4)
+    rng = np.random.default_rng(19)
+    hits = 0
+    for _ in range(4000):
+        _, lo, hi = ride.mean_ci(rng.normal(1.0, 2.0, 8))
+        hits += lo <= 1.0 <= hi
+    assert abs(hits / 4000 - 0.95) < 0.01, hits / 4000
+    with pytest.raises(ValueError):
+        ride.mean_ci([1.0])
+
+
+def test_changes_are_paired_by_seed():
+    """Synthetic rows: law X is 10 % below passive on every seed although the roads differ by a
+    factor 3 (paired: a tight interval, significant); law Y is 10 % above on one seed and
+    below on another (not significant)."""
+    rows = []
+    for seed, base in ((1, 1.0), (2, 3.0), (3, 2.0), (4, 1.5)):
+        y = {1: 1.1, 2: 0.9, 3: 1.05, 4: 0.95}[seed]
+        for lab, f in (("passive", 1.0), ("skyhook", 0.9), ("groundhook", y)):
+            rows.append({"class": "C", "speed_m_s": 20.0, "seed": seed, "config": lab, "rms_a_w": base * f,
+                         "rms_a_b": base, "rms_tyre_rel": base, "rms_travel": base, "peak_travel": base,
+                         "mean_p_coil": None if lab == "passive" else 0.5 + 0.1 * seed})
+    ch = {(c["config"], c["metric"]): c for c in ride.changes(rows)}
+    x, y = ch[("skyhook", "rms_a_w")], ch[("groundhook", "rms_a_w")]
+    assert x["mean"] == pytest.approx(-10.0) and x["hi"] - x["lo"] < 1e-9 and x["significant"]
+    assert y["mean"] == pytest.approx(0.0) and y["lo"] < 0 < y["hi"] and not y["significant"]
+    assert ch[("skyhook", "mean_p_coil")]["unit"] == "W" and ch[("skyhook", "mean_p_coil")]["mean"] == pytest.approx(0.75)
+    m, lo, hi = ride.compare(rows, "skyhook", "groundhook", "rms_a_w", "C", 20.0)
+    assert m == pytest.approx(-10.0) and hi > lo
