@@ -40,6 +40,8 @@ class Job:
     # ``[cases]``: (name, system_args, parameters, record) per variant of the system; a run's
     # ``case`` parameter picks one (its own FMUs, connections, parameters, recorded columns)
     cases: tuple = ()
+    # recorded columns no metric reads: left out of a run whose series is not kept
+    series_only: tuple[str, ...] = ()
 
     @staticmethod
     def from_spec(spec, master: str) -> "Job":
@@ -49,7 +51,8 @@ class Job:
                    timeseries=spec.timeseries if isinstance(spec.timeseries, bool)
                    else tuple(tuple(f.items()) for f in spec.timeseries),
                    cases=tuple((c.name, tuple(c.system_args), tuple(c.parameters.items()), tuple(c.record))
-                               for c in spec.cases))
+                               for c in spec.cases),
+                   series_only=tuple(spec.series_only))
 
     def variant(self, params: dict) -> tuple[tuple[str, ...], tuple, tuple[str, ...], dict]:
         """``(system_args, parameters, record, the run's own parameters)`` of this run: its
@@ -78,7 +81,10 @@ def text(x) -> str:
 
 
 def command(job: Job, params: dict, csv: Path) -> list[str]:
+    keep = job.keeps_series(params)
     system_args, fixed, record, params = job.variant(params)
+    if not keep:
+        record = tuple(c for c in record if c not in job.series_only) or record
     cmd = [job.master, "simulate", *system_args, "--start", text(job.start), "--stop", text(job.stop),
            "--step", text(job.step), "--interpolation", job.interpolation, "--record", ",".join(record),
            "--output", str(csv), "--quiet"]

@@ -91,6 +91,9 @@ class Spec:
     raw: dict = field(repr=False, default_factory=dict)
     #: ``[cases]``: named variants of the system, a grid axis ``case`` varying slowest
     cases: list = field(default_factory=list)
+    #: recorded columns no metric reads (``output.record``): recorded only for runs whose time
+    #: series is kept
+    series_only: list = field(default_factory=list)
 
     @property
     def n_runs(self) -> int:
@@ -496,6 +499,7 @@ def validate(raw: dict, path: Path) -> Spec:
         mets[mname] = {"kind": kind, **opts}
     if not mets and not timeseries:
         raise SpecError("metrics: none given (and output.timeseries is false): the sweep would record nothing")
+    metric_columns = list(record)
     for k, c in enumerate(extra):
         v = _lookup(instances, c, f"output.record[{k}]", settable=False)
         if v.type != "Real":
@@ -519,7 +523,7 @@ def validate(raw: dict, path: Path) -> Spec:
     spec = Spec(path=path, name=name, seed=seed, system_args=system_args, system_files=files, instances=instances,
                 start=start, stop=stop, step=step, interpolation=interpolation, parameters=parameters, grid=grid,
                 random=random, samples=samples, metrics=mets, record=record, timeseries=timeseries, raw=raw,
-                cases=cases)
+                cases=cases, series_only=[c for c in record if c not in metric_columns])
     if spec.n_runs > 10**8:
         raise SpecError(f"grid: {spec.n_runs} runs is more than 1e8")
     return spec

@@ -152,3 +152,38 @@ def test_changes_are_paired_by_seed():
     assert ch[("skyhook", "mean_p_coil")]["unit"] == "W" and ch[("skyhook", "mean_p_coil")]["mean"] == pytest.approx(0.75)
     m, lo, hi = ride.compare(rows, "skyhook", "groundhook", "rms_a_w", "C", 20.0)
     assert m == pytest.approx(-10.0) and hi > lo
+
+
+# --- the study's spec: cases (variants of the system) ---------------------------------------------
+
+def test_the_ride_spec_expands_into_paired_cases():
+    s = ride.spec_for()
+    runs = dict(s.runs())
+    assert s.n_runs == len(runs) == 8 * 3 * 3 * ride.SEEDS
+    assert [c.name for c in s.cases] == [c.label for c in ride.configs()]
+    passive = next(c for c in s.cases if c.name == "passive")
+    assert "ctrl" not in passive.instances and "damper.P_coil" not in passive.record
+    assert any("passive_damper.fmu" in a for a in passive.system_args)
+    assert not any("ctrl." in a for a in passive.system_args)
+    # every case sees every (class, speed, seed): the pairing of the changes
+    cells = {}
+    for p in runs.values():
+        cells.setdefault((p["road.iso_class"], p["road.speed"], p["road.seed"]), set()).add(p["case"])
+    assert all(v == {c.name for c in s.cases} for v in cells.values())
+    assert sum(s.keeps_series(p) for p in runs.values()) == 3 * 8
+
+
+@pytest.mark.parametrize("case, words", [
+    ({"drop": ["nope"]}, 'cases."x".drop'),
+    ({"parameters": {"ctrl.law": 1}, "drop": ["ctrl"]}, "instance `ctrl`"),
+    ({"fmus": {"road": "dist/passive_damper.fmu"}}, "has no variable `z_r`"),
+    ({"colour": 1}, 'cases."x".colour: unknown field'),
+])
+def test_a_bad_case_is_rejected_naming_the_field(case, words):
+    import tomllib
+
+    from sweeps.spec import SpecError, validate
+    raw = tomllib.loads(ride.SPEC.read_text())
+    raw["cases"] = {"x": case}
+    with pytest.raises(SpecError, match=words.replace(".", r"\.").replace("(", r"\(")):
+        validate(raw, ride.SPEC)
