@@ -161,6 +161,11 @@ def spec_for(seeds: int = SEEDS, t_end: float = T_END, h: float = 1e-3, first_se
 
     from sweeps.spec import validate
     raw = tomllib.loads(SPEC.read_text())
+    repo = lambda f: str(common.REPO / f)  # noqa: E731  (the spec's paths are relative to the repository)
+    raw["system"]["fmus"] = {k: repo(v) for k, v in raw["system"]["fmus"].items()}
+    for c in raw["cases"].values():
+        if "fmus" in c:
+            c["fmus"] = {k: repo(v) for k, v in c["fmus"].items()}
     raw["simulation"].update(stop=float(t_end), step=float(h))
     raw["grid"]["road.seed"] = list(range(first_seed, first_seed + seeds))
     raw["grid"]["road.iso_class"] = [c for c, _ in classes]
