@@ -398,3 +398,44 @@ def plot_psd(runs, letter: str, speed: float, path: Path, title: str, warmup=WAR
     fig.savefig(path, dpi=100, metadata={"Software": None})
     plt.close(fig)
     return path
+
+
+# --- how long a run must be -----------------------------------------------------------------------
+
+def settling(windows=(10, 20, 30, 60, 120), long: float = 300.0, seeds=(1, 2, 3, 4),
+             cells=((2, "B", 10.0), (3, "C", 20.0), (4, "D", 30.0)), law: str = "skyhook") -> list[dict]:
+    """How far the W_k RMS over a window of ``w`` s after the warm-up is from its value over
+    ``long`` s (one run of ``WARMUP + long`` s per seed, damper and cell, by hand): per cell
+    and window, the RMS over the seeds of the passive damper's relative deviation [%] and of
+    the deviation of ``law``'s paired change against passive [percentage points].
+    ``cd scripts && ../.venv/bin/python -c "from paper import ride; ride.print_settling()"``."""
+    cfgs = {c.label: c for c in configs()}
+    out = []
+    for code, letter, speed in cells:
+        dev = {w: [] for w in windows}
+        dch = {w: [] for w in windows}
+        for seed in seeds:
+            res = {}
+            for lab in ("passive", law):
+                run = simulate(cfgs[lab], {"kind": 5, "iso_class": code, "speed": speed, "seed": seed},
+                               WARMUP + long, 1e-3)
+                t = run["time"]
+                aw = ride_metrics.wk_filter(run["car.a_b"], 1.0 / (t[1] - t[0]))
+                res[lab] = {w: ride_metrics.rms(aw[(t >= WARMUP) & (t < WARMUP + w)]) for w in (*windows, long)}
+            change = {w: 100.0 * (res[law][w] / res["passive"][w] - 1.0) for w in (*windows, long)}
+            for w in windows:
+                dev[w].append(100.0 * (res["passive"][w] / res["passive"][long] - 1.0))
+                dch[w].append(change[w] - change[long])
+        for w in windows:
+            out.append({"class": letter, "speed_m_s": speed, "window_s": w,
+                        "passive_rms_dev_pct": float(np.sqrt(np.mean(np.square(dev[w])))),
+                        "change_rms_dev_pp": float(np.sqrt(np.mean(np.square(dch[w])))),
+                        "change_max_dev_pp": float(np.max(np.abs(dch[w])))})
+    return out
+
+
+def print_settling() -> None:
+    print(common.md_table(["class", "speed [m/s]", "window [s]", "passive W_k RMS vs 300 s [% RMS]",
+                           "skyhook change vs 300 s [pp RMS]", "[pp max]"],
+                          [[r["class"], f"{r['speed_m_s']:g}", r["window_s"], f"{r['passive_rms_dev_pct']:.2f}",
+                            f"{r['change_rms_dev_pp']:.2f}", f"{r['change_max_dev_pp']:.2f}"] for r in settling()]))
