@@ -113,8 +113,9 @@ SCENARIOS: dict[str, Scenario] = {
         "v_b": _sine(0.2, 3), "v_w": _sine(0.3, 11),
         "v_rel": lambda t: 0.2 * math.sin(2 * math.pi * 3 * t) - 0.3 * math.sin(2 * math.pi * 11 * t),
         "w": _sine(0.9, 5)}, {"law": 4}),
-    # the ISO 8608 profile (libm sincos and pow of 2048 harmonics): linux64 and win64 bit for bit
-    "road": Scenario(1e-2, {}, {"iso_class": 4, "speed": 30.0, "seed": 9}),
+    # the ISO 8608 profile (libm sincos and pow, the FFT table and the Hermite interpolant): linux64 and win64 bit for bit
+    # x_start: the 15 m cross a period of the sampled profile's envelope (726 m, fmu-road/src/sampled.rs)
+    "road": Scenario(1e-2, {}, {"iso_class": 4, "speed": 30.0, "seed": 9, "x_start": 720.0}),
 }
 
 
