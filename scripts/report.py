@@ -16,7 +16,8 @@ Experiments (default: all, in this order; ``./scripts/run`` passes its arguments
   identify     least-squares identification from bench records (synthetic, FMU + noise)
   correlation  co-simulation vs the monolithic reference (in place of model vs bench)
   ride         semi-active control on ISO 8608 roads: passive, MR at 0/1/2 V, skyhook on-off,
-               skyhook, groundhook, hybrid (the controller and road FMUs, fmu-master)
+               skyhook, groundhook, hybrid (the controller and road FMUs; the sweep
+               studies/sweeps/ride.toml on the sweep engine, 8 seeds, 95 % intervals)
 
 All experiments run the packaged dist/*.fmu through fmpy (scripts/cosim.py); only the search
 uses a vectorised stand-in (scripts/paper/surrogate.py) and re-checks its winners with the
@@ -1085,9 +1086,9 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2,
                     help="parallel processes for the co-simulations (default 2)")
     ap.add_argument("--quick", action="store_true",
-                    help="smaller search budget and fewer bump widths (for a fast look)")
+                    help="smaller search budget and fewer bump widths; ride: 3 seeds of 13 s (for a fast look)")
     ap.add_argument("--seed", type=int, default=1,
-                    help="seed of the ride study's random roads (default 1)")
+                    help="first seed of the ride study's random roads (default 1: seeds 1..8)")
     ap.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
     ap.add_argument("--list", action="store_true", help="list the experiments and exit")
     args = ap.parse_args(argv)
