@@ -141,7 +141,17 @@ impl Model for Road {
             return Err(format!("n_min = {} must be below n_max = {} (the spatial band of the random profile)", s.n_min, s.n_max));
         }
         if self.profile.kind == Kind::Iso8608 && !self.with_profile(|p, _| p.is_finite()) {
-            return Err(format!("waviness = {} makes the amplitudes of the harmonics overflow (band {} to {} cycles/m)", s.waviness, s.n_min, s.n_max));
+            if !s.harmonics(self.seed.max(0) as u64).amplitude.iter().all(|a| a.is_finite()) {
+                return Err(format!("waviness = {} makes the amplitudes of the harmonics overflow (band {} to {} cycles/m)", s.waviness, s.n_min, s.n_max));
+            }
+            return Err(format!(
+                "n_max = {:e} cycles/m cannot be sampled: the grid of the random profile ({} points per {:e} m) overflows (n_min = {:e}, harmonics = {})",
+                s.n_max,
+                crate::sampled::grid_len(s.harmonics.max(0) as usize),
+                1.0 / s.dn(),
+                s.n_min,
+                s.harmonics
+            ));
         }
         Ok(())
     }
@@ -305,6 +315,15 @@ mod tests {
         let mut m = model_with_start_values::<Road>();
         m.spectrum.waviness = 1000.0;
         assert!(m.validate().unwrap_err().contains("waviness = 1000"));
+    }
+
+    /// A band too wide to sample (the grid's slopes overflow) is refused with its own message.
+    #[test]
+    fn an_unsampleable_band_is_rejected() {
+        let mut m = model_with_start_values::<Road>();
+        m.spectrum.n_max = 1e308;
+        let err = m.validate().unwrap_err();
+        assert!(err.contains("n_max = 1e308") && err.contains("cannot be sampled"), "{err}");
     }
 
     #[test]
