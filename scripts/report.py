@@ -915,14 +915,15 @@ def _children_cpu() -> float:
 
 
 def ride_headline_table(head) -> str:
-    ci = ride.ci_text
+    def ci(m, lo, hi, unit=" %"):
+        return ride.ci_text(m, lo, hi, unit=unit) + ("" if lo > 0 or hi < 0 else " (n.s.)")
     return common.md_table(
         ["class", "speed [m/s]", "best law (W_k)", "W_k RMS a_b vs passive", "RMS a_b vs passive",
          "RMS tyre load vs passive", "vs runner-up law [pp]", "lowest of all: W_k vs passive"],
         [[h["class"], f"{h['speed_m_s']:g}", h["best"], ci(h["d_a_w_pct"], h["d_a_w_lo"], h["d_a_w_hi"]),
           ci(h["d_a_b_pct"], h["d_a_b_lo"], h["d_a_b_hi"]), ci(h["d_tyre_pct"], h["d_tyre_lo"], h["d_tyre_hi"]),
-          (f"{h['runner_up']}: " + ci(h["vs_runner_up_pp"], h["vs_runner_up_lo"], h["vs_runner_up_hi"], unit="")
-           + ("" if h["beats_runner_up"] else " (n.s.)")) if h.get("runner_up") else "–",
+          (f"{h['runner_up']}: " + ci(h["vs_runner_up_pp"], h["vs_runner_up_lo"], h["vs_runner_up_hi"], unit=""))
+          if h.get("runner_up") else "–",
           f"{h['best_overall']}: " + ci(h["overall_d_a_w_pct"], h["overall_d_a_w_lo"], h["overall_d_a_w_hi"])]
          for h in head])
 
