@@ -10,10 +10,11 @@
 #                          against its glibc 2.17 stubs (target suffix .2.17), like linux64.
 #                          Target dir: $TARGET/aarch64, so this compiler never touches the rustup
 #                          toolchain's artifacts or the Windows ones.
-#   aarch64_build          the .so of every FMU of fmus.txt, fmu-master and the AArch64 builds of
-#                          the test binaries reliability_fuzz, reliability_bad_inputs and
-#                          reliability_state (for the qemu tests only) in ONE cargo invocation
-#                          (std is built once); prints the output directory.
+#   aarch64_build          the .so of every FMU of fmus.txt (what the release FMUs ship) in ONE
+#                          cargo invocation (std is built once); prints the output directory.
+#   aarch64_build_tests    fmu-master and the AArch64 builds of the test binaries
+#                          reliability_fuzz, reliability_bad_inputs and reliability_state, for
+#                          the qemu tests only (tests/python/test_aarch64.py builds them).
 #   aarch64_versions       compiler and linker versions (for the build notes).
 # The binaries run here under Debian's qemu-aarch64 (package qemu-user) with Debian's AArch64
 # glibc (package libc6-arm64-cross, sysroot AARCH64_SYSROOT); tests/python/test_aarch64.py.
@@ -70,5 +71,9 @@ aarch64_versions() {
 }
 
 aarch64_build() {
-    cross_build aarch64 aarch64_cargo zigbuild "$AARCH64_ZIG_TARGET" "$AARCH64_TRIPLE" "$(aarch64_target_dir)" "$@"
+    cross_build aarch64 aarch64_cargo zigbuild "$AARCH64_ZIG_TARGET" "$AARCH64_TRIPLE" "$(aarch64_target_dir)" libs "$@"
+}
+
+aarch64_build_tests() {
+    cross_build aarch64 aarch64_cargo zigbuild "$AARCH64_ZIG_TARGET" "$AARCH64_TRIPLE" "$(aarch64_target_dir)" tests "$@"
 }

@@ -84,7 +84,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO / "scripts") not in sys.path:
     sys.path.insert(0, str(REPO / "scripts"))
 
-from fmu_list import FMUS  # noqa: E402  (the one list of shipped FMUs, fmus.txt)
+from fmu_list import FMUS, RELEASE_DIST  # noqa: E402  (the one list of shipped FMUs, fmus.txt)
 
 DIST = REPO / "dist"
 DAMPER_FMU = DIST / "mr_damper.fmu"
@@ -94,7 +94,7 @@ RIG_FMU = DIST / "damper_rig.fmu"
 FMU_PATHS = tuple(f.path for f in FMUS)
 
 __all__ = [
-    "REPO", "DIST", "DAMPER_FMU", "CAR_FMU", "RIG_FMU", "FMUS", "FMU_PATHS", "parameter_defaults", "default_stop_time",
+    "REPO", "DIST", "RELEASE_DIST", "DAMPER_FMU", "CAR_FMU", "RIG_FMU", "FMUS", "FMU_PATHS", "parameter_defaults", "default_stop_time",
     "FmuSlave", "LogRecorder", "Progress", "CosimResult", "exchange", "exchange_derivatives",
     "run_master", "cosimulate",
     "run_single", "simulate_damper", "simulate_car", "comm_grid", "set_by_name",

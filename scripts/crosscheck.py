@@ -8,7 +8,10 @@
         <Model>_ref.opt    StartTime, StopTime, StepSize, RelTol
         README.md          what the FMU is and what the signals are
 
-Each FMU holds both binaries, so the ``win64`` folder gets the same files: its
+A platform folder is written for each platform the FMU holds (``binaries/<platform>/``): only
+``linux64`` for the host-only FMUs of ``./scripts/build`` (dist/), ``linux64`` and ``win64``
+for the release FMUs of ``./scripts/build --all-platforms`` (dist/release/). A release FMU
+holds both binaries, so the ``win64`` folder gets the same files: its
 ``_ref.csv`` is the linux64 run (fmpy cannot run the win64 binary in-process here; under Wine
 the win64 binary gives the linux64 outputs bit for bit, tests/python/importers/
 test_importer_win64.py), and its README says so.
@@ -35,6 +38,7 @@ import argparse
 import math
 import shutil
 import sys
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -46,8 +50,15 @@ from fmpy.util import read_csv, read_ref_opt_file, write_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 FMI_VERSION, FMI_TYPE, PLATFORM = "2.0", "cs", "linux64"
-#: further platform folders, with the files of PLATFORM (see the module docstring)
+#: further platform folders, with the files of PLATFORM when the FMU holds their binary (see
+#: the module docstring)
 OTHER_PLATFORMS = ("win64",)
+
+
+def platforms(fmu: Path) -> set[str]:
+    """The platform folders ``fmu`` holds a binary in."""
+    with zipfile.ZipFile(fmu) as z:
+        return {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") >= 2}
 #: the FMI cross-check limit for every CSV file [bytes]
 MAX_CSV_BYTES = 1_000_000
 #: at most this many variables in _ref.csv (recommendation of the rules)
@@ -366,9 +377,14 @@ def main(argv=None) -> int:
         if not fmu.is_file():
             print(f"error: {fmu} not found (run ./scripts/build)", file=sys.stderr)
             return 1
+        held = platforms(fmu)
+        if PLATFORM not in held:
+            print(f"error: {fmu} holds no {PLATFORM} binary (platforms: {sorted(held)})", file=sys.stderr)
+            return 1
         model_dir = generate(fmu, out)
         for other in OTHER_PLATFORMS:
-            copy_platform(model_dir, out, other)
+            if other in held:
+                copy_platform(model_dir, out, other)
         found = validate(model_dir)
         problems += [f"{model_dir}: {p}" for p in found]
         files = ", ".join(f"{p.name} ({p.stat().st_size} B)" for p in sorted(model_dir.iterdir()))

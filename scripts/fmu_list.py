@@ -14,6 +14,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 LIST = REPO / "fmus.txt"
 DIST = REPO / "dist"
+#: the release FMUs with every platform (./scripts/build --all-platforms); dist/ holds the
+#: host-only ones (./scripts/build): docs/platforms.md
+RELEASE_DIST = DIST / "release"
 ROLES = ("damper", "plant", "controller", "road")
 
 
@@ -32,6 +35,16 @@ class Fmu:
     def fmi3_path(self) -> Path:
         """``dist/fmi3/<model>.fmu``: the FMI 3.0 edition (same library, docs/fmi3.md)."""
         return DIST / "fmi3" / f"{self.model}.fmu"
+
+    @property
+    def release_path(self) -> Path:
+        """``dist/release/<model>.fmu``: the release FMU, binaries/linux64 and binaries/win64."""
+        return RELEASE_DIST / f"{self.model}.fmu"
+
+    @property
+    def release_fmi3_path(self) -> Path:
+        """``dist/release/fmi3/<model>.fmu``: x86_64-linux, x86_64-windows, aarch64-linux."""
+        return RELEASE_DIST / "fmi3" / f"{self.model}.fmu"
 
 
 def parse(text: str) -> tuple[Fmu, ...]:

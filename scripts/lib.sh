@@ -64,27 +64,39 @@ venv_stamp() {
 
 # fmu_rows: "model crate" of every FMU of fmus.txt (the one list; comments and blank lines
 # skipped), one per line.
-# cross_build LABEL CARGO_FN SUBCOMMAND TARGET TRIPLE TARGET_DIR [ARGS...]: ONE cargo
-# invocation (CARGO_FN: win64_cargo or aarch64_cargo) building, for TARGET with the standard
-# library from source (-Zbuild-std), the library of every FMU of fmus.txt, fmu-master and the
-# reliability test binaries that replay the Linux answers on the target. Logs to stderr, prints
-# the release folder (TARGET_DIR/TRIPLE/release).
+# cross_build LABEL CARGO_FN SUBCOMMAND TARGET TRIPLE TARGET_DIR WHAT [ARGS...]: ONE cargo
+# invocation (CARGO_FN: win64_cargo or aarch64_cargo) building for TARGET, with the standard
+# library from source (-Zbuild-std), WHAT:
+#   libs   the library of every FMU of fmus.txt: what the release FMUs ship (scripts/build
+#          --all-platforms);
+#   tests  fmu-master and the reliability test binaries that replay the Linux answers on the
+#          target: test-only, built by the tests that run them under Wine or qemu
+#          (tests/python/wine.py, tests/python/test_aarch64.py), never by scripts/build.
+# The same target dir, profile and flags, so the second one reuses the first one's std and
+# dependencies. Logs to stderr, prints the release folder (TARGET_DIR/TRIPLE/release).
 cross_build() {
-    local label="$1" cargo_fn="$2" sub="$3" target="$4" triple="$5" dir="$6"
-    shift 6
-    local t crates=() model crate
+    local label="$1" cargo_fn="$2" sub="$3" target="$4" triple="$5" dir="$6" what="$7"
+    shift 7
+    local t sel=() model crate
     t="$(now)"
-    while read -r model crate; do
-        crates+=(-p "$crate")
-    done < <(fmu_rows)
+    case "$what" in
+        libs)
+            while read -r model crate; do
+                sel+=(-p "$crate")
+            done < <(fmu_rows)
+            sel+=(--lib)
+            ;;
+        tests)
+            sel=(-p fmu-master --bin fmu-master -p integration-tests --test reliability_fuzz
+                --test reliability_bad_inputs --test reliability_state)
+            ;;
+        *) die "cross_build: WHAT is libs or tests, not $what" ;;
+    esac
     log "$label: cargo $sub (Debian cargo) --release -Zbuild-std=std,panic_unwind --target $target" \
-        "(the library of every FMU of fmus.txt, fmu-master, reliability tests)" >&2
-    "$cargo_fn" "$sub" --release -Zbuild-std=std,panic_unwind --target "$target" \
-        "${crates[@]}" --lib -p fmu-master --bin fmu-master \
-        -p integration-tests --test reliability_fuzz --test reliability_bad_inputs \
-        --test reliability_state "$@" >&2 \
-        || die "$label cargo build failed (see the compiler output above)"
-    log "$label: cargo build took $(elapsed "$t") s" >&2
+        "${sel[*]}" >&2
+    "$cargo_fn" "$sub" --release -Zbuild-std=std,panic_unwind --target "$target" "${sel[@]}" "$@" >&2 \
+        || die "$label cargo build ($what) failed (see the compiler output above)"
+    log "$label: cargo build ($what) took $(elapsed "$t") s" >&2
     printf '%s/%s/release\n' "$dir" "$triple"
 }
 

@@ -273,9 +273,10 @@ def write_ssp(out=DEFAULT_OUT, voltage: float = DEFAULT_VOLTAGE, stop_time: floa
     return out
 
 
-def shipped_pairs() -> list[tuple[Path, Path, Path]]:
-    """``(ssp, plant fmu, damper fmu)`` of every plant x damper of fmus.txt, in dist/."""
-    return [(cosim.DIST / f"{p.model}_{d.model}.ssp", p.path, d.path)
+def shipped_pairs(dist: Path = cosim.DIST) -> list[tuple[Path, Path, Path]]:
+    """``(ssp, plant fmu, damper fmu)`` of every plant x damper of fmus.txt, in ``dist`` (dist/,
+    or dist/release/ for the release FMUs of ``./scripts/build --all-platforms``)."""
+    return [(dist / f"{p.model}_{d.model}.ssp", dist / p.path.name, dist / d.path.name)
             for p in FMU_PLANTS for d in FMU_DAMPERS]
 
 
@@ -333,8 +334,10 @@ def main(argv=None) -> int:
                     help=f"constant coil voltage u [V] of the car SSPs (default {DEFAULT_VOLTAGE:g})")
     ap.add_argument("--run", action="store_true",
                     help="simulate each written SSP with fmpy.ssp (step 1 ms) and summarise")
+    ap.add_argument("--dist", type=Path, default=cosim.DIST,
+                    help="where the FMUs are and the SSPs go (default dist/; dist/release/ for the release FMUs)")
     args = ap.parse_args(argv)
-    for out, plant, damper in shipped_pairs():
+    for out, plant, damper in shipped_pairs(args.dist):
         try:
             path = write_ssp(out, args.voltage, None, damper, plant)
         except FileNotFoundError as e:

@@ -13,10 +13,15 @@ error), optional time series, OUT/sweep.json (the session's rate and engine over
   ./scripts/run sweep SPEC --serial                               # no Dask: this process, in order
   ./scripts/run sweep SPEC --resume                               # continue an interrupted sweep
   ./scripts/run sweep SPEC --check                                # validate the spec only
+
+Ctrl-C (SIGINT) stops a sweep with exit status 130 and every finished run saved for --resume,
+or, once results.parquet is in place, lets it finish (scripts/sweeps/engine.py).
 """
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 from pathlib import Path
 
@@ -27,6 +32,27 @@ sys.path.insert(0, str(HERE))
 from sweeps import engine, runner  # noqa: E402
 from sweeps.spec import SpecError, load  # noqa: E402
 from sweeps.store import StoreError  # noqa: E402
+
+
+def _test_sigint_hook():
+    """``SWEEP_TEST_SIGINT`` (tests/python/test_sweep.py only): this process sends itself a
+    SIGINT at one of the engine's hook points, so a test interrupts a sweep at an exact moment
+    whatever the machine's speed: ``saved:K`` when the part file holding the K-th run of the
+    session is written, ``assembling`` while results.parquet is complete under its temporary
+    name, ``assembled`` right after its rename."""
+    want = os.environ.get("SWEEP_TEST_SIGINT")
+    if not want:
+        return None
+    event, _, k = want.partition(":")
+    if event not in ("saved", "assembling", "assembled") or (event == "saved") != k.isdigit():
+        raise SystemExit(f"sweep: SWEEP_TEST_SIGINT={want!r}: want saved:K, assembling or assembled")
+    fired = []
+
+    def hook(ev, saved):
+        if ev == event and not fired and (ev != "saved" or saved >= int(k)):
+            fired.append(saved)
+            os.kill(os.getpid(), signal.SIGINT)   # handled before os.kill returns (main thread)
+    return hook
 
 
 def main(argv=None) -> int:
@@ -63,7 +89,7 @@ def main(argv=None) -> int:
     try:
         s = engine.run(spec, out, master=master, serial=a.serial, workers=a.workers, scheduler=a.scheduler,
                        resume=a.resume, chunk=a.chunk, progress=not a.no_progress,
-                       log=lambda m: print(m, file=sys.stderr, flush=True))
+                       log=lambda m: print(m, file=sys.stderr, flush=True), hook=_test_sigint_hook())
     except (StoreError, FileNotFoundError) as e:
         print(f"sweep: {e}", file=sys.stderr)
         return 2

@@ -7,11 +7,12 @@
 #                         linked by MinGW-w64 (gcc-mingw-w64-x86-64, win32 thread model).
 #                         Target dir: $TARGET/win64, so this older/newer compiler never touches
 #                         the rustup toolchain's artifacts.
-#   win64_build           the DLL of every FMU of fmus.txt, fmu-master.exe and the Windows builds of the test
-#                         binaries reliability_fuzz, reliability_bad_inputs and
-#                         reliability_state in ONE cargo
-#                         invocation (std is built once, ~8 min cold on 2 cores); prints the
-#                         output directory.
+#   win64_build           the DLL of every FMU of fmus.txt (what the release FMUs ship) in ONE
+#                         cargo invocation (std is built once); prints the output directory.
+#   win64_build_tests     fmu-master.exe and the Windows builds of the test binaries
+#                         reliability_fuzz, reliability_bad_inputs and reliability_state, for
+#                         the Wine tests only (tests/python/wine.py builds them; same target
+#                         dir and flags, so std and the dependencies are reused).
 # The Wine side (private prefix, wine64 symlink, test-only bcryptprimitives.dll, bounded runs)
 # is tests/python/wine.py.
 # shellcheck shell=bash
@@ -63,5 +64,9 @@ win64_versions() {
 }
 
 win64_build() {
-    cross_build win64 win64_cargo build "$WIN64_TRIPLE" "$WIN64_TRIPLE" "$(win64_target_dir)" "$@"
+    cross_build win64 win64_cargo build "$WIN64_TRIPLE" "$WIN64_TRIPLE" "$(win64_target_dir)" libs "$@"
+}
+
+win64_build_tests() {
+    cross_build win64 win64_cargo build "$WIN64_TRIPLE" "$WIN64_TRIPLE" "$(win64_target_dir)" tests "$@"
 }

@@ -9,6 +9,14 @@ receives one result per task, and the store refuses a run written twice, so noth
 or duplicated. This package is sent to the workers with ``Client.upload_file`` (a zip), so a
 remote cluster needs only the same Python packages, the ``fmu-master`` binary and the system
 files at the same paths (a shared file system).
+
+SIGINT (Ctrl-C) at any moment gives one of two outcomes, never a half-written file: a finished
+sweep (``results.parquet`` in place, exit 0), or an interrupted one (``KeyboardInterrupt``, the
+CLI's exit 130) with every finished run saved in ``parts/`` for ``--resume`` and no
+``results.parquet``. :class:`_Interrupts` holds a SIGINT that arrives while a finished task is
+being saved (its part file and the counts) or while ``results.parquet`` is renamed into place
+until that step is complete; once the results are in place the sweep is finished and a later
+SIGINT is dropped. Every file is written under a temporary name and renamed.
 """
 from __future__ import annotations
 
@@ -16,7 +24,9 @@ import contextlib
 import json
 import logging
 import os
+import signal
 import sys
+import threading
 import tempfile
 import time
 import zipfile
@@ -58,11 +68,71 @@ def dask_client(workers: int | None, scheduler: str | None):
         yield c
 
 
-def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | None = None,
-        scheduler: str | None = None, client=None, resume: bool = False, chunk: int = 1,
-        progress: bool = True, log=print) -> dict:
+class _Interrupts:
+    """SIGINT during :func:`run` (a no-op outside the main thread, which receives no signal, or
+    when SIGINT is not Python's default handler, e.g. ignored). Outside :meth:`held` a SIGINT
+    raises ``KeyboardInterrupt`` as the default handler does; inside, it is kept until the
+    block ends; after :meth:`finish` it is dropped (nothing is left to stop)."""
+
+    def __init__(self):
+        self.depth = 0
+        self.pending = False
+        self.finished = False
+        self.previous = None
+
+    def __enter__(self):
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            self.previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+        return False
+
+    def _handler(self, signum, frame):
+        if self.finished:
+            return
+        if self.depth:
+            self.pending = True
+            return
+        raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def held(self):
+        self.depth += 1
+        try:
+            yield
+        finally:
+            self.depth -= 1
+        if not self.depth and self.pending and not self.finished:
+            self.pending = False
+            raise KeyboardInterrupt
+
+    def finish(self):
+        self.finished = True
+
+
+def run(spec, out: Path, **kw) -> dict:
     """Execute every unfinished run of ``spec`` and assemble ``OUT/results.parquet``; returns
-    the session's summary (also written to ``OUT/sweep.json``)."""
+    the session's summary (also written to ``OUT/sweep.json``). Keywords: ``master`` (the
+    fmu-master binary), ``serial``, ``workers``, ``scheduler``, ``client`` (where the runs
+    execute), ``resume``, ``chunk`` (runs per task), ``progress``, ``log``, and ``hook``.
+
+    ``hook(event, saved)``, for tests (tests/python/test_sweep.py, through scripts/sweep.py's
+    ``SWEEP_TEST_SIGINT``), is called in this process at the moments a SIGINT is hardest to
+    handle: ``"saved"`` when a finished task's part file is written but not yet counted
+    (``saved`` = the runs saved in this session with it), ``"assembling"`` when
+    ``results.parquet`` is complete under its temporary name, ``"assembled"`` right after it
+    is renamed into place."""
+    with _Interrupts() as guard:
+        return _run(spec, out, guard=guard, **kw)
+
+
+def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = False, workers: int | None = None,
+         scheduler: str | None = None, client=None, resume: bool = False, chunk: int = 1,
+         progress: bool = True, log=print, hook=None) -> dict:
     if chunk < 1:
         raise ValueError("chunk must be >= 1")
     if not Path(master).is_file():
@@ -80,17 +150,28 @@ def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | N
                smoothing=0.1)
     stats = {"executed": 0, "failed": 0, "run_s": 0.0, "lost": 0}
     n_workers = 1
+    hook = hook or (lambda event, saved: None)
 
     def save(rows):
-        store.write(rows)
-        stats["executed"] += len(rows)
-        stats["failed"] += sum(r["status"] != "ok" for r in rows)
-        stats["run_s"] += sum(r.get("wall_s", 0.0) for r in rows)
+        with guard.held():   # the part files and the counts agree wherever a SIGINT lands
+            store.write(rows)
+            hook("saved", stats["executed"] + len(rows))
+            stats["executed"] += len(rows)
+            stats["failed"] += sum(r["status"] != "ok" for r in rows)
+            stats["run_s"] += sum(r.get("wall_s", 0.0) for r in rows)
         bar.update(len(rows))
+
+    def publish(rename):
+        hook("assembling", stats["executed"])
+        with guard.held():
+            rename()
+            guard.finish()   # results.parquet is in place: the sweep is finished
+        hook("assembled", stats["executed"])
 
     t0 = time.perf_counter()
     startup = 0.0
     interrupted = False
+    results = None
     try:
         if serial:
             for c in tasks:
@@ -122,6 +203,9 @@ def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | N
                 except BaseException:
                     client.cancel(futures)
                     raise
+        if not stats["lost"]:
+            bar.close()
+            results = store.assemble(params, publish=publish)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -136,14 +220,15 @@ def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | N
                "engine_overhead_s_per_run": ((wall * (1 if serial else n_workers) - stats["run_s"]) / stats["executed"]
                                              if stats["executed"] else None),
                "interrupted": interrupted}
-    if interrupted or stats["lost"]:
+    if results is None:
         log(f"sweep {spec.name}: stopped with {len(done) + stats['executed']} of {spec.n_runs} runs saved in {out}: "
             f"run again with --resume to finish")
     else:
-        summary["results"] = str(store.assemble(params))
+        summary["results"] = str(results)
         log(f"sweep {spec.name}: {stats['executed']} runs in {wall:.1f} s ({summary['runs_per_s'] or 0:.1f} runs/s), "
             f"{stats['failed']} failed -> {summary['results']}")
-    (Path(out) / "sweep.json").write_text(json.dumps(summary, indent=1) + "\n")
+    with guard.held():   # a second SIGINT is raised once sweep.json is complete
+        store.write_summary(json.dumps(summary, indent=1) + "\n")
     if interrupted:
         raise KeyboardInterrupt
     return summary

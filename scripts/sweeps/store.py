@@ -4,6 +4,7 @@
 ``OUT/parts/*.json``    the rows of one finished task (written atomically: temp + rename), the
                         unit of resume: a restarted sweep skips every run found here
 ``OUT/timeseries/run_<id>.parquet``  with ``output.timeseries``: the run's recorded columns
+``OUT/sweep.json``      the last session's summary (scripts/sweeps/engine.py)
 ``OUT/results.parquet`` every run, sorted by run id, once all are finished: ``run``,
                         ``status`` ("ok" / "failed"), ``error``, the axes, the metrics (null
                         for a failed run). Built from the parts alone, so it is the same bits
@@ -72,8 +73,13 @@ class Store:
             raise StoreError(f"{path} exists: runs {first}..{last} finished twice")
         _atomic_write(path, json.dumps(clean, allow_nan=True))
 
-    def assemble(self, params: dict[int, dict]) -> Path:
-        """Write ``results.parquet`` from the parts (every run exactly once)."""
+    def write_summary(self, text: str) -> None:
+        _atomic_write(self.out / "sweep.json", text)
+
+    def assemble(self, params: dict[int, dict], publish=lambda rename: rename()) -> Path:
+        """Write ``results.parquet`` from the parts (every run exactly once): under a temporary
+        name, then ``publish(rename)`` renames it into place (the engine holds SIGINT there);
+        if anything stops it before, no ``results.parquet`` and no temporary file remain."""
         rows: dict[int, dict] = {}
         for p in sorted(self.parts.glob("*.json")):
             for row in json.loads(p.read_text()):
@@ -97,15 +103,21 @@ class Store:
         table = pa.table(cols)
         out = self.out / "results.parquet"
         tmp = self.out / ".results.parquet.tmp"
-        pq.write_table(table, tmp, compression="zstd")
-        os.replace(tmp, out)
+        try:
+            pq.write_table(table, tmp, compression="zstd")
+            publish(lambda: os.replace(tmp, out))
+        finally:
+            tmp.unlink(missing_ok=True)   # gone after the rename
         return out
 
 
 def _atomic_write(path: Path, text: str) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)   # gone after the rename

@@ -1,7 +1,9 @@
 """The Linux AArch64 binaries (FMI 3.0 platform tuple ``aarch64-linux``), built by
-``scripts/build`` (``scripts/aarch64.sh``: Debian's Rust with ``-Zbuild-std``, linked by zig for
-``aarch64-unknown-linux-gnu.2.17``) into ``$TARGET/fmu-build/aarch64-linux/<id>.so``, with the
-project's master ``fmu-master`` built for the same target. Not packaged into the FMI 2.0 FMUs
+``./scripts/build --all-platforms`` (the release build; ``scripts/aarch64.sh``: Debian's Rust
+with ``-Zbuild-std``, linked by zig for ``aarch64-unknown-linux-gnu.2.17``) into
+``$TARGET/fmu-build/aarch64-linux/<id>.so`` and ``dist/release/fmi3/``, with the project's
+master ``fmu-master`` built for the same target by this file (test-only, not in the release
+build). Not packaged into the FMI 2.0 FMUs
 (FMI 2.0 has no AArch64 folder, docs/platforms.md); the FMI 3.0 packager takes these files.
 
 Static, for every FMU of fmus.txt (tolerance: none):
@@ -21,7 +23,7 @@ Static, for every FMU of fmus.txt (tolerance: none):
 Run under Debian's ``qemu-aarch64`` (user mode, Debian's AArch64 glibc 2.36 from
 ``libc6-arm64-cross`` as ``-L`` sysroot; tolerance: none, bit for bit):
 
-* every SSP of ``dist/`` (every plant x damper of fmus.txt, so every FMU) at full length,
+* every SSP of ``dist/release/`` (every plant x damper of fmus.txt, so every FMU) at full length,
   ``--interpolation zoh`` and ``ramp``, on two emulated CPUs (``QEMU_CPUS``: ``max``, every
   feature qemu has, including the LSE atomics that Rust's outline atomics pick at run time,
   and ``cortex-a53``, a plain ARMv8.0-A core without them, as in the Raspberry Pi 3):
@@ -63,9 +65,10 @@ from wine import target_dir
 FUNCTIONS_FILE = ROOT / "tests" / "fmi-functions.txt"
 PLATFORM = "aarch64-linux"
 TRIPLE = "aarch64-unknown-linux-gnu"
-#: scripts/build copies the .so here (the files the FMI 3.0 packager ships)
+#: ./scripts/build --all-platforms copies the .so here (the files the FMI 3.0 packager ships)
 BUILD = target_dir() / "fmu-build" / PLATFORM
-#: scripts/aarch64.sh's cargo output (fmu-master, the reliability test binaries in deps/)
+#: scripts/aarch64.sh's cargo output (fmu-master, the reliability test binaries in deps/:
+#: test-only, built by :func:`test_binaries_built` here, not by the release build)
 RELEASE = target_dir() / "aarch64" / TRIPLE / "release"
 MASTER = RELEASE / "fmu-master"
 #: Debian's AArch64 glibc (libc6-arm64-cross): the dynamic loader and libc for qemu
@@ -73,8 +76,8 @@ SYSROOT = Path("/usr/aarch64-linux-gnu")
 EM_AARCH64 = 183
 ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-aarch64.so.1",
                   "libpthread.so.0", "libdl.so.2"}
-#: every shipped FMU (fmus.txt, the one list)
-FMUS = {f.model: f.path for f in cosim.FMUS}
+#: every shipped FMU (fmus.txt, the one list): the release FMUs (./scripts/build --all-platforms)
+FMUS = {f.model: f.release_path for f in cosim.FMUS}
 QEMU_TIMEOUT = 300
 #: qemu -cpu models the SSPs run on (see the module docstring)
 QEMU_CPUS = ("max", "cortex-a53")
@@ -84,8 +87,31 @@ MIN_LOAD_ALIGN = 0x10000
 
 def _need(path: Path) -> Path:
     if not path.is_file():
-        pytest.fail(f"{path} is missing: run ./scripts/build (scripts/aarch64.sh)", pytrace=False)
+        pytest.fail(f"{path} is missing: run ./scripts/build --all-platforms (scripts/aarch64.sh)",
+                    pytrace=False)
     return path
+
+
+_TESTS_BUILT: list[bool] = []
+
+
+def test_binaries_built() -> Path:
+    """The test-only AArch64 binaries (fmu-master, the reliability tests: scripts/aarch64.sh's
+    aarch64_build_tests, in the release build's target dir, so its std and dependencies are
+    reused), built once per session; their release folder."""
+    if not _TESTS_BUILT:
+        cmd = ("source scripts/lib.sh && source scripts/win64.sh && source scripts/aarch64.sh "
+               "&& aarch64_build_tests")
+        r = subprocess.run(["bash", "-c", cmd], cwd=ROOT, capture_output=True, text=True, timeout=3600,
+                           check=False)
+        if r.returncode != 0:
+            pytest.fail(f"the AArch64 test binaries did not build (scripts/aarch64.sh):\n{r.stderr[-3000:]}",
+                        pytrace=False)
+        _TESTS_BUILT.append(True)
+    return RELEASE
+
+
+test_binaries_built.__test__ = False   # a helper, not a test
 
 
 def qemu() -> str:
@@ -142,16 +168,16 @@ def so(request):
 def test_one_aarch64_library_per_fmu():
     built = sorted(p.stem for p in BUILD.glob("*.so")) if BUILD.is_dir() else []
     assert built == sorted(FMUS), \
-        f"{BUILD} holds {built}, fmus.txt lists {sorted(FMUS)}: run ./scripts/build"
+        f"{BUILD} holds {built}, fmus.txt lists {sorted(FMUS)}: run ./scripts/build --all-platforms"
 
 
 def test_fmi3_editions_ship_these_libraries(so):
-    """dist/fmi3/<m>.fmu holds the built AArch64 library as binaries/aarch64-linux/<m>.so, byte
-    for byte; the FMI 2.0 edition holds none (FMI 2.0 has no AArch64 folder)."""
+    """dist/release/fmi3/<m>.fmu holds the built AArch64 library as binaries/aarch64-linux/<m>.so,
+    byte for byte; the FMI 2.0 edition holds none (FMI 2.0 has no AArch64 folder)."""
     name, path = so
     fmi3 = FMUS[name].parent / "fmi3" / FMUS[name].name
     if not fmi3.is_file():
-        pytest.fail(f"{fmi3} is missing: run ./scripts/build", pytrace=False)
+        pytest.fail(f"{fmi3} is missing: run ./scripts/build --all-platforms", pytrace=False)
     with zipfile.ZipFile(fmi3) as z:
         assert z.read(f"binaries/{PLATFORM}/{name}.so") == path.read_bytes(), \
             f"{fmi3}: binaries/{PLATFORM}/{name}.so differs from {path}"
@@ -186,7 +212,7 @@ def test_exports_exactly_the_listed_functions(so, tmp_path):
     # the same dynamic interface as the shipped linux64 library, symbol for symbol
     fmu = FMUS[name]
     if not fmu.is_file():
-        pytest.fail(f"{fmu} is missing: run ./scripts/build", pytrace=False)
+        pytest.fail(f"{fmu} is missing: run ./scripts/build --all-platforms", pytrace=False)
     with zipfile.ZipFile(fmu) as z:
         linux = tmp_path / f"{name}.so"
         linux.write_bytes(z.read(f"binaries/linux64/{name}.so"))
@@ -244,6 +270,7 @@ def test_glibc_floor(so, report):
 
 
 def test_master_is_an_aarch64_executable_with_the_same_floor(report):
+    test_binaries_built()
     path = _need(MASTER)
     ei_class, ei_data, e_type, e_machine = elf_header(path)
     assert (ei_class, ei_data, e_machine) == (2, 1, EM_AARCH64), f"{path}: not AArch64"
@@ -295,7 +322,7 @@ def largest_difference(a_csv: Path, b_csv: Path) -> str:
     return f"largest {rel[j]:.1e} relative to the peak of {names[j]}"
 
 
-SSPS = [ssp for ssp, _, _ in make_ssp.shipped_pairs()]
+SSPS = [ssp for ssp, _, _ in make_ssp.shipped_pairs(cosim.RELEASE_DIST)]
 
 
 @pytest.fixture(scope="module")
@@ -335,6 +362,7 @@ def ssp_copy(tmp_path_factory):
 def test_master_under_qemu_equals_linux64_bit_for_bit(ssp, mode, cpu, linux64_csv, ssp_copy,
                                                        tmp_path, report):
     exe = qemu()
+    test_binaries_built()
     lin_csv, a64_csv = linux64_csv(ssp, mode), tmp_path / "aarch64.csv"
     try:
         r = subprocess.run([exe, "-cpu", cpu, "-L", str(SYSROOT), str(_need(MASTER)), "simulate",
@@ -360,7 +388,7 @@ def test_master_under_qemu_equals_linux64_bit_for_bit(ssp, mode, cpu, linux64_cs
 
 @pytest.fixture(scope="module")
 def aarch64_dist(tmp_path_factory) -> Path:
-    """A directory with a copy of every dist/<model>.fmu holding the AArch64 library (for the
+    """A directory with a copy of every dist/release/<model>.fmu holding the AArch64 library (for the
     test binaries' ``FMU_DIST_DIR``)."""
     out = tmp_path_factory.mktemp("aarch64-dist")
     for name, path in sorted(FMUS.items()):
@@ -369,12 +397,13 @@ def aarch64_dist(tmp_path_factory) -> Path:
 
 
 def aarch64_test_binary(name: str) -> Path:
+    test_binaries_built()
     found = sorted((p for p in (RELEASE / "deps").glob(f"{name}-*")
                     if p.suffix == "" and p.is_file() and elf_header(p)[3] == EM_AARCH64),
                    key=lambda p: p.stat().st_mtime)
     if not found:
-        pytest.fail(f"no AArch64 build of the {name} test under {RELEASE / 'deps'}: run "
-                    f"./scripts/build", pytrace=False)
+        pytest.fail(f"no AArch64 build of the {name} test under {RELEASE / 'deps'} "
+                    f"(scripts/aarch64.sh aarch64_build_tests)", pytrace=False)
     return found[-1]
 
 

@@ -9,9 +9,12 @@ the platform they hold.
   libpthread, libdl; its versioned undefined symbols come from those libraries only, and an
   unversioned undefined symbol must be weak (resolved when present, e.g. ``gettid`` or
   ``statx``, which glibc 2.17 lacks and Rust's std looks up at run time).
-* The archive has exactly two binaries, ``binaries/linux64/<modelIdentifier>.so``, an x86-64
-  ELF shared object, and ``binaries/win64/<modelIdentifier>.dll`` (checked in
-  ``test_win64.py``), and no other platform folder.
+* Every FMU holds exactly the platforms of its build, each with its binary, and its
+  ``documentation/build.txt`` names them: the host-only FMUs of ``./scripts/build`` (dist/)
+  ``binaries/linux64/<modelIdentifier>.so`` (an x86-64 ELF shared object; FMI 3.0:
+  ``x86_64-linux``), the release FMUs of ``./scripts/build --all-platforms`` (dist/release/)
+  also ``binaries/win64`` (checked in ``test_win64.py``; FMI 3.0: ``x86_64-windows`` and
+  ``aarch64-linux``, ``test_aarch64.py``), and are otherwise the host-only FMUs byte for byte.
 * The ``.so`` loads in a fresh process and answers ``fmi2GetVersion`` / ``fmi2GetTypesPlatform``
   (the rest of the suite runs the same binaries through fmpy).
 
@@ -137,23 +140,75 @@ def test_undefined_symbols_are_c_runtime_or_weak(shipped):
     assert not bad, f"{name}: undefined symbols not from the C runtime: {bad}"
 
 
-SHIPPED_PLATFORMS = {"linux64", "win64"}
+#: the platform folders of each build's FMUs (scripts/build, docs/platforms.md): host-only
+#: (./scripts/build, dist/) and release (./scripts/build --all-platforms, dist/release/)
+PLATFORMS = {("host", "fmi2"): {"linux64"}, ("host", "fmi3"): {"x86_64-linux"},
+             ("release", "fmi2"): {"linux64", "win64"},
+             ("release", "fmi3"): {"x86_64-linux", "x86_64-windows", "aarch64-linux"}}
+EXTENSION = {"linux64": "so", "x86_64-linux": "so", "aarch64-linux": "so", "win64": "dll",
+             "x86_64-windows": "dll"}
 
 
-def test_archive_claims_only_linux64_and_win64(shipped):
+def fmu_of(model: str, build: str, edition: str):
+    f = next(f for f in cosim.FMUS if f.model == model)
+    path = {("host", "fmi2"): f.path, ("host", "fmi3"): f.fmi3_path, ("release", "fmi2"): f.release_path,
+            ("release", "fmi3"): f.release_fmi3_path}[(build, edition)]
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run ./scripts/build" + (" --all-platforms" if build == "release" else ""),
+                    pytrace=False)
+    return path
+
+
+def test_linux64_is_an_x86_64_elf_shared_object(shipped):
     name, ident, entries, so = shipped
-    binaries = sorted(e for e in entries if e.startswith("binaries/") and not e.endswith("/"))
-    assert binaries == [f"binaries/linux64/{ident}.so", f"binaries/win64/{ident}.dll"], \
-        f"{name}: {binaries}"
-    folders = {e.split("/")[1] for e in entries if e.startswith("binaries/") and e.count("/") >= 2}
-    assert folders == SHIPPED_PLATFORMS, f"{name}: platform folders {folders}"
-    for other in PLATFORM_FOLDERS:
-        if other not in SHIPPED_PLATFORMS:
-            assert not any(e.startswith(f"binaries/{other}/") for e in entries)
     header = so.read_bytes()[:20]
     assert header[:4] == b"\x7fELF" and header[4] == 2 and header[5] == 1, "64-bit LE ELF"
     assert int.from_bytes(header[16:18], "little") == 3, "ET_DYN"
     assert int.from_bytes(header[18:20], "little") == 62, "x86-64"
+
+
+@pytest.mark.parametrize("edition", ["fmi2", "fmi3"])
+@pytest.mark.parametrize("build", ["host", "release"])
+@pytest.mark.parametrize("model", sorted(FMUS))
+def test_an_fmu_holds_exactly_the_platforms_its_build_txt_names(model, build, edition):
+    """Every platform folder an FMU declares holds its binary, and nothing else: one
+    ``binaries/<platform>/<modelIdentifier>.<ext>`` per platform of its build, no other
+    platform folder; ``documentation/build.txt`` names the build and exactly these folders."""
+    path = fmu_of(model, build, edition)
+    want = PLATFORMS[(build, edition)]
+    with zipfile.ZipFile(path) as z:
+        entries = z.namelist()
+        note = z.read("documentation/build.txt").decode()
+    ident = read_model_description(str(path)).coSimulation.modelIdentifier
+    binaries = sorted(e for e in entries if e.startswith("binaries/") and not e.endswith("/"))
+    assert binaries == sorted(f"binaries/{p}/{ident}.{EXTENSION[p]}" for p in want), f"{path}: {binaries}"
+    for other in PLATFORM_FOLDERS:
+        if other not in want:
+            assert not any(e.startswith(f"binaries/{other}/") for e in entries), f"{path}: {other}"
+    line = next((ln for ln in note.splitlines() if "platform folders:" in ln), "")
+    more = note.split(line, 1)[1].split("\n\n", 1)[0] if line else ""
+    named = set(re.findall(r"binaries/([\w-]+)", line + more))
+    assert named == want, f"{path}: documentation/build.txt names the folders {sorted(named)}, holds {sorted(want)}"
+    compilers = {m for m in re.findall(r"^binaries/([\w-]+):", note, re.M)}
+    assert compilers == want, f"{path}: documentation/build.txt gives compilers of {sorted(compilers)}"
+    assert ("Host-only build" in note) == (build == "host") and ("Release build" in note) == (build == "release")
+
+
+@pytest.mark.parametrize("edition", ["fmi2", "fmi3"])
+@pytest.mark.parametrize("model", sorted(FMUS))
+def test_the_release_fmu_is_the_host_fmu_with_the_other_platforms(model, edition):
+    """dist/release/ is the same build as dist/ (never stale): every file of the host-only FMU
+    but documentation/build.txt is in the release FMU with the same bytes (the linux64 library,
+    modelDescription.xml, the images), and the release FMU adds only other platforms' binaries."""
+    host, release = fmu_of(model, "host", edition), fmu_of(model, "release", edition)
+    with zipfile.ZipFile(host) as h, zipfile.ZipFile(release) as r:
+        hn, rn = set(h.namelist()), set(r.namelist())
+        assert hn <= rn, f"{release} lacks {sorted(hn - rn)} of {host}"
+        extra = rn - hn
+        assert extra and all(e.startswith("binaries/") for e in extra), f"{release}: {sorted(extra)}"
+        differ = [n for n in sorted(hn) if n != "documentation/build.txt" and h.read(n) != r.read(n)]
+        assert not differ, (f"{release} and {host} differ in {differ}: dist/release/ is from another build "
+                            f"(run ./scripts/build --all-platforms)")
 
 
 LOAD = """

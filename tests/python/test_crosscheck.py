@@ -38,8 +38,10 @@ RTOL = 1e-9
 ATOL = 1e-12
 MODELS = tuple(f.model for f in cosim.FMUS)
 ROOT = cosim.DIST / "cross-check" / "fmus" / "2.0" / "cs" / "linux64"
-#: the win64 folder: the same files (the FMUs hold both binaries), see scripts/crosscheck.py
-WIN64_ROOT = ROOT.parent / "win64"
+#: the release cross-check files (./scripts/build --all-platforms): linux64 and the win64 folder
+#: with the same files (the release FMUs hold both binaries), see scripts/crosscheck.py
+RELEASE_ROOT = cosim.RELEASE_DIST / "cross-check" / "fmus" / "2.0" / "cs" / "linux64"
+WIN64_ROOT = RELEASE_ROOT.parent / "win64"
 
 
 def model_dirs():
@@ -60,9 +62,21 @@ def test_exactly_the_shipped_models():
     assert [d.name for d in model_dirs()] == sorted(MODELS)
 
 
+def test_only_the_platforms_the_fmus_hold():
+    """The host-only FMUs (dist/) hold linux64 only: no win64 folder claims otherwise."""
+    assert sorted(p.name for p in ROOT.parent.iterdir()) == ["linux64"]
+    assert sorted(p.name for p in RELEASE_ROOT.parent.iterdir()) == ["linux64", "win64"]
+
+
 def test_win64_folder_has_the_same_files(model_dir):
-    win = WIN64_ROOT / model_dir.relative_to(ROOT)
-    assert win.is_dir(), f"no win64 cross-check folder {win}"
+    rel = model_dir.relative_to(ROOT)
+    lin, win = RELEASE_ROOT / rel, WIN64_ROOT / rel
+    assert win.is_dir(), f"no win64 cross-check folder {win}: run ./scripts/build --all-platforms"
+    assert sorted(p.name for p in lin.iterdir()) == sorted(p.name for p in model_dir.iterdir())
+    for p in model_dir.iterdir():   # the same references and inputs as the host-only files
+        if p.suffix != ".fmu":
+            assert (lin / p.name).read_bytes() == p.read_bytes(), f"{lin / p.name} differs from {p}"
+    model_dir = lin
     assert sorted(p.name for p in win.iterdir()) == sorted(p.name for p in model_dir.iterdir())
     for p in model_dir.iterdir():
         if p.name != "README.md":

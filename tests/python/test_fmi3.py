@@ -129,13 +129,20 @@ def test_archive_holds_the_fmi2_libraries_terminals_and_icon(model):
     with zipfile.ZipFile(fmi2_path(model)) as z2, zipfile.ZipFile(fmi3_path(model)) as z3:
         n3 = set(z3.namelist())
         assert z3.read(f"binaries/x86_64-linux/{model}.so") == z2.read(f"binaries/linux64/{model}.so")
-        assert z3.read(f"binaries/x86_64-windows/{model}.dll") == z2.read(f"binaries/win64/{model}.dll")
         if "model.png" in z2.namelist():
             assert z3.read("terminalsAndIcons/icon.png") == z2.read("model.png")
         assert "model.png" not in n3
         assert not any(n.startswith(("binaries/linux64", "binaries/win64")) for n in n3)
         root = ET.fromstring(z3.read("terminalsAndIcons/terminalsAndIcons.xml"))
         page = z3.read("documentation/index.html").decode()
+    # the release editions (./scripts/build --all-platforms): the same Windows DLL in both
+    r2, r3 = FMUS[model].release_path, FMUS[model].release_fmi3_path
+    for r in (r2, r3):
+        if not r.is_file():
+            pytest.fail(f"{r} is missing: run ./scripts/build --all-platforms", pytrace=False)
+    with zipfile.ZipFile(r2) as z2, zipfile.ZipFile(r3) as z3:
+        assert z3.read(f"binaries/x86_64-windows/{model}.dll") == z2.read(f"binaries/win64/{model}.dll")
+        assert z3.read(f"binaries/x86_64-linux/{model}.so") == z2.read(f"binaries/linux64/{model}.so")
     token = read_model_description(str(fmi3_path(model))).guid
     assert "FMI 3.0" in page and token in page and "instantiationToken" in page, "documentation/index.html of the FMI 3.0 edition"
     assert root.tag == "fmiTerminalsAndIcons" and root.get("fmiVersion") == "3.0"

@@ -6,9 +6,15 @@
 * a 200-run sweep on a LocalCluster of 2 workers gives the serial run's results.parquet, bit
   for bit (same file bytes);
 * an interrupted sweep (SIGINT of the CLI) resumes without redoing a finished run;
+* a SIGINT at any moment (while a part file is saved, during the last runs, while the Parquet
+  is assembled, after it is in place) gives a finished sweep or exit 130 with every finished
+  run saved, never a half-written file;
 * a worker killed (SIGKILL) mid-sweep loses and duplicates nothing.
 
-Short runs (0.5 s at 1 ms) keep this file at about 20 s on 2 cores. Nothing is timed.
+Nothing races the machine: the interrupts and the kill happen at exact points of the sweep
+(the engine's test hook, scripts/sweep.py's ``SWEEP_TEST_SIGINT``), after exactly K saved
+runs with the rest still outstanding, however fast the runs are. Nothing is timed.
+Short runs (0.5 s at 1 ms) keep this file at about 30 s on 2 cores.
 """
 from __future__ import annotations
 
@@ -19,7 +25,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -210,73 +215,131 @@ def test_two_workers_give_the_serial_results_bit_for_bit(spec200, serial200, mas
     _same_results(serial200, tmp_path / "o" / "results.parquet")
 
 
+def _sweep_cli(spec, out, master, *extra, sigint=None):
+    env = {k: v for k, v in os.environ.items() if k != "SWEEP_TEST_SIGINT"}
+    if sigint:
+        env["SWEEP_TEST_SIGINT"] = sigint
+    cmd = [sys.executable, str(SWEEP), str(spec), "--out", str(out), "--master", str(master), "--no-progress", *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env, timeout=600)
+
+
+def _saved_parts(out: Path) -> dict[int, str]:
+    """run id -> part file name of every saved run (a run saved twice fails here)."""
+    ids: dict[int, str] = {}
+    for q in (out / "parts").glob("*.json"):
+        for r in json.loads(q.read_text()):
+            assert r["run"] not in ids, f"run {r['run']} saved twice"
+            ids[r["run"]] = q.name
+    return ids
+
+
+def _no_temporary_files(out: Path):
+    left = [str(q.relative_to(out)) for q in out.rglob("*") if q.name.startswith(".") or q.suffix == ".tmp"]
+    assert not left, f"temporary files left behind: {left}"
+
+
 def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(spec200, serial200, master, tmp_path):
+    """SIGINT after exactly 32 saved runs (8 tasks of 4), 168 outstanding, on 2 Dask workers."""
     out = tmp_path / "o"
-    cmd = [sys.executable, str(SWEEP), str(spec200), "--out", str(out), "--workers", "2", "--master", str(master),
-           "--chunk", "4"]
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    deadline = time.monotonic() + 120
-    while len(list((out / "parts").glob("*.json"))) < 8 and p.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert p.poll() is None, "the sweep finished before it could be interrupted"
-    p.send_signal(signal.SIGINT)
-    err = p.communicate(timeout=120)[1]
-    assert p.returncode == 130, err[-2000:]
-    assert "--resume" in err
+    args = ("--workers", "2", "--chunk", "4")
+    r = _sweep_cli(spec200, out, master, *args, sigint="saved:32")
+    assert r.returncode == 130, r.stderr[-2000:]
+    assert "--resume" in r.stderr
     assert not (out / "results.parquet").exists()
+    _no_temporary_files(out)
     first = json.loads((out / "sweep.json").read_text())
-    assert first["interrupted"] and 30 <= first["executed"] < 200
+    assert first["interrupted"] and first["executed"] == 32
+    saved = _saved_parts(out)
+    assert len(saved) == 32
     before = {q.name: (q.stat().st_ino, q.stat().st_mtime_ns) for q in (out / "parts").glob("*.json")}
-    done = sum(len(json.loads(q.read_text())) for q in (out / "parts").glob("*.json"))
-    assert done == first["executed"]
     # without --resume the output directory is refused
-    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    r = _sweep_cli(spec200, out, master, *args)
     assert r.returncode == 2 and "--resume" in r.stderr
-    r = subprocess.run(cmd + ["--resume", "--no-progress"], capture_output=True, text=True, cwd=ROOT)
+    r = _sweep_cli(spec200, out, master, *args, "--resume")
     assert r.returncode == 0, r.stderr[-2000:]
     second = json.loads((out / "sweep.json").read_text())
-    assert second["finished_before"] == done and second["executed"] == 200 - done      # nothing redone
+    assert second["finished_before"] == 32 and second["executed"] == 168 and not second["interrupted"]  # nothing redone
     after = {q.name: (q.stat().st_ino, q.stat().st_mtime_ns) for q in (out / "parts").glob("*.json")}
     assert all(after[k] == v for k, v in before.items())                              # parts untouched
-    ids = [r["run"] for q in (out / "parts").glob("*.json") for r in json.loads(q.read_text())]
-    assert sorted(ids) == list(range(200))
+    assert sorted(_saved_parts(out)) == list(range(200))
+    _same_results(serial200, out / "results.parquet")
+
+
+# (SWEEP_TEST_SIGINT point, sweep options, the outcome): 130 = interrupted, every finished run
+# saved, no results.parquet; 0 = finished with its results (the SIGINT came after they were in place)
+MOMENTS = [
+    ("saved:8", ("--serial", "--chunk", "8"), 130),            # while the first part file is saved
+    ("saved:192", ("--serial", "--chunk", "8"), 130),          # during the last runs: one task outstanding
+    ("saved:200", ("--serial", "--chunk", "8"), 130),          # while the last part file is saved
+    ("saved:200", ("--workers", "2", "--chunk", "8"), 130),    # the same on Dask
+    ("assembling", ("--serial", "--chunk", "8"), 130),         # results.parquet written, not yet renamed
+    ("assembling", ("--workers", "2", "--chunk", "8"), 130),
+    ("assembled", ("--serial", "--chunk", "8"), 0),            # results.parquet in place
+]
+
+
+@pytest.mark.parametrize("moment,args,status", MOMENTS, ids=[f"{m[0]}-{m[1][0][2:]}" for m in MOMENTS])
+def test_a_sigint_at_any_moment_leaves_a_finished_or_a_resumable_sweep(spec200, serial200, master, tmp_path,
+                                                                        moment, args, status):
+    out = tmp_path / "o"
+    r = _sweep_cli(spec200, out, master, *args, sigint=moment)
+    assert r.returncode == status, r.stderr[-2000:]
+    _no_temporary_files(out)
+    first = json.loads((out / "sweep.json").read_text())
+    saved = _saved_parts(out)
+    assert first["executed"] == len(saved)                   # the summary counts exactly what is on disk
+    if moment.startswith("saved:"):
+        assert len(saved) == int(moment.split(":")[1])
+    if status == 0:
+        assert not first["interrupted"] and first["results"] and len(saved) == 200
+        _same_results(serial200, out / "results.parquet")
+        return
+    assert first["interrupted"] and "--resume" in r.stderr
+    assert not (out / "results.parquet").exists()
+    r = _sweep_cli(spec200, out, master, *args, "--resume")
+    assert r.returncode == 0, r.stderr[-2000:]
+    second = json.loads((out / "sweep.json").read_text())
+    assert second["finished_before"] == len(saved) and second["executed"] == 200 - len(saved)
+    assert all(_saved_parts(out)[i] == name for i, name in saved.items())    # finished runs not redone
+    _no_temporary_files(out)
     _same_results(serial200, out / "results.parquet")
 
 
 def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(spec200, serial200, master, tmp_path):
+    """One of 2 workers SIGKILLed when exactly 30 runs (tasks of 1) are saved, 170 outstanding."""
     from distributed import Client, LocalCluster
     import logging
     out = tmp_path / "o"
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                       silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
         pids = client.run(os.getpid)
+        victim = sorted(pids.values())[0]
+        killed = []
+
+        def hook(event, saved):
+            if event == "saved" and saved == 30:
+                os.kill(victim, signal.SIGKILL)
+                killed.append(saved)
+
         result = {}
 
-        def sweep():
+        def sweep():   # in a thread, as a client program would (the engine holds no signal there)
             try:
                 result["summary"] = engine.run(load(spec200), out, master=master, client=client, progress=False,
-                                               log=lambda m: None)
+                                               log=lambda m: None, hook=hook)
             except BaseException as e:  # reported below
                 result["error"] = e
 
         th = threading.Thread(target=sweep)
         th.start()
-        deadline = time.monotonic() + 120
-        while len(list((out / "parts").glob("*.json"))) < 30 and th.is_alive() and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert th.is_alive(), "the sweep finished before a worker could be killed"
-        victim = sorted(pids.values())[0]
-        os.kill(victim, signal.SIGKILL)
-        killed_at = len(list((out / "parts").glob("*.json")))
-        th.join(timeout=300)
-        assert not th.is_alive()
+        th.join(timeout=600)
+        assert not th.is_alive(), "the sweep did not finish within 600 s"
         assert "error" not in result, result.get("error")
+        assert killed == [30]
         assert victim not in client.run(os.getpid).values()       # the worker did die (the nanny restarted it)
     s = result["summary"]
-    assert killed_at < 200
     assert s["executed"] == 200 and s["lost_tasks"] == 0 and s["failed"] == 0
-    ids = [r["run"] for q in (out / "parts").glob("*.json") for r in json.loads(q.read_text())]
-    assert sorted(ids) == list(range(200))                        # every run exactly once
+    assert sorted(_saved_parts(out)) == list(range(200))          # every run exactly once
     _same_results(serial200, out / "results.parquet")
 
 

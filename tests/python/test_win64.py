@@ -1,5 +1,6 @@
-"""The Windows x86-64 binaries inside the shipped FMUs (``binaries/win64/<id>.dll``, built by
-``scripts/build`` with Debian's Rust + MinGW-w64, docs/platforms.md), checked here and run
+"""The Windows x86-64 binaries inside the release FMUs (``dist/release/``,
+``binaries/win64/<id>.dll``, built by ``./scripts/build --all-platforms`` with Debian's Rust +
+MinGW-w64, docs/platforms.md), checked here and run
 under Wine (``tests/python/wine.py``: private prefix, every run its own process with a
 timeout, the prefix's wineserver killed afterwards).
 
@@ -22,7 +23,7 @@ Under Wine (tolerance: none, every comparison is bit for bit or text for text):
   inputs in its ``SCENARIOS``): ``STEPS`` communication steps with time-varying inputs give the
   same outputs as the linux64 binary;
 * the coupled system at full length: ``fmu-master.exe`` (the project's master built for
-  Windows) runs ``dist/quarter_car_mr_damper.ssp`` in-process, with ``--interpolation zoh``
+  Windows) runs ``dist/release/quarter_car_mr_damper.ssp`` in-process, with ``--interpolation zoh``
   and ``ramp``; its CSV is byte-identical to the linux64 master's;
 * the reliability suites built for Windows (``reliability_fuzz``'s corpus replay,
   ``reliability_bad_inputs``, ``reliability_state``: hostile FMU-state bytes, states restored
@@ -49,8 +50,8 @@ import cosim
 import wine
 from conftest import ROOT
 
-#: every shipped FMU (fmus.txt, the one list): model -> dist/<model>.fmu
-FMUS = {f.model: f.path for f in cosim.FMUS}
+#: every shipped FMU (fmus.txt, the one list): model -> dist/release/<model>.fmu
+FMUS = {f.model: f.release_path for f in cosim.FMUS}
 FUNCTIONS_FILE = ROOT / "tests" / "fmi-functions.txt"
 #: DLLs a win64 FMU may import: Windows 10+ system DLLs only (lower case)
 ALLOWED_IMPORTS = {"kernel32.dll", "ntdll.dll", "msvcrt.dll", "advapi32.dll", "userenv.dll",
@@ -95,13 +96,13 @@ def dll(request, tmp_path_factory):
     name = request.param
     path = FMUS[name]
     if not path.is_file():
-        pytest.fail(f"{path} is missing: run ./scripts/build", pytrace=False)
+        pytest.fail(f"{path} is missing: run ./scripts/build --all-platforms", pytrace=False)
     ident = read_model_description(str(path)).coSimulation.modelIdentifier
     with zipfile.ZipFile(path) as z:
         entries = z.namelist()
         entry = f"binaries/win64/{ident}.dll"
         if entry not in entries:
-            pytest.fail(f"{path} has no {entry}: run ./scripts/build", pytrace=False)
+            pytest.fail(f"{path} has no {entry}: run ./scripts/build --all-platforms", pytrace=False)
         out = tmp_path_factory.mktemp(name) / f"{ident}.dll"
         out.write_bytes(z.read(entry))
     return name, entries, out
@@ -194,12 +195,12 @@ def test_msvcrt_pow_only_computes_powers_of_two(dll, tmp_path):
     name, _, shipped = dll
     built = wine.RELEASE / shipped.name
     if not built.is_file():
-        pytest.fail(f"{built} is missing: run ./scripts/build", pytrace=False)
+        pytest.fail(f"{built} is missing: run ./scripts/build --all-platforms", pytrace=False)
     again = tmp_path / shipped.name
     subprocess.run([tool("x86_64-w64-mingw32-strip"), "--strip-all", "-o", str(again), str(built)],
                    check=True, timeout=120, env={**os.environ, "SOURCE_DATE_EPOCH": "315532800"})
     assert again.read_bytes() == shipped.read_bytes(), \
-        f"{name}: the shipped DLL is not {built} stripped: run ./scripts/build"
+        f"{name}: the shipped DLL is not {built} stripped: run ./scripts/build --all-platforms"
     asm = subprocess.run([tool("x86_64-w64-mingw32-objdump"), "-d", "--no-show-raw-insn", str(built)],
                          capture_output=True, text=True, timeout=300, check=True).stdout.splitlines()
     calls = [i for i, l in enumerate(asm) if re.search(r"\scall\s+[0-9a-f]+ <pow>$", l)]
@@ -248,7 +249,7 @@ def windows_test_binary(name: str) -> Path:
 
 def run_windows_test(name: str, *args: str, extra_env=None) -> subprocess.CompletedProcess:
     e = wine.env()
-    e["FMU_DIST_DIR"] = wine.winpath(cosim.DIST)
+    e["FMU_DIST_DIR"] = wine.winpath(cosim.RELEASE_DIST)
     e.update(extra_env or {})
     try:
         return wine.run([str(wine.BIN / "wine64"), str(windows_test_binary(name)), *args,
@@ -321,7 +322,7 @@ def test_fuzz_corpus_under_wine_reaches_the_linux_outcomes(wine_ready, report):
 
 
 def test_fmi3_mirror_under_wine(wine_ready, report):
-    """The FMI 3.0 editions' DLLs (binaries/x86_64-windows of dist/fmi3/) under Wine: the
+    """The FMI 3.0 editions' DLLs (binaries/x86_64-windows of dist/release/fmi3/) under Wine: the
     FMI 3.0 call-sequence fuzzer of reliability_fuzz.rs (every operation mirrored on the FMI 2.0
     edition's DLL, statuses and values compared bitwise), built for Windows; its summary lines
     must equal the Linux run's (the same sequences, the same accepted/rejected counts)."""

@@ -163,9 +163,11 @@ _READY: list[bool] = []
 
 
 def build_windows_binaries() -> None:
-    """scripts/win64.sh's build (a no-op when ./scripts/build is up to date): the DLLs,
-    fmu-master.exe, the Windows builds of the reliability tests. Raises ``RuntimeError``."""
-    cmd = "source scripts/lib.sh && source scripts/win64.sh && win64_build"
+    """The test-only Windows binaries (scripts/win64.sh's win64_build_tests: fmu-master.exe,
+    the Windows builds of the reliability tests; the release build ships the DLLs only), in
+    the release build's target dir, so its std and dependencies are reused. Raises
+    ``RuntimeError``."""
+    cmd = "source scripts/lib.sh && source scripts/win64.sh && win64_build_tests"
     r = subprocess.run(["bash", "-c", cmd], cwd=ROOT, capture_output=True, text=True,
                        timeout=1800, check=False)
     if r.returncode != 0:

@@ -27,6 +27,7 @@ HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:
     sys.path.append(str(HERE))
 
+import fmi_sim as fmi_sim_build  # noqa: E402
 import importer_common as ic  # noqa: E402
 
 ROOT = ic.ROOT
@@ -274,3 +275,10 @@ def run_engine(tmp_path_factory):
         return EngineRun(result, meta, p.stdout, p.stderr, p.returncode, dt)
 
     return run
+
+
+@pytest.fixture(scope="session")
+def fmi_sim() -> Path:
+    """fmi-sim 0.7.0, found or built once (tests/python/importers/fmi_sim.py) for every test
+    that runs it, FMI 2.0 and FMI 3.0, whichever runs first."""
+    return fmi_sim_build.ensure()

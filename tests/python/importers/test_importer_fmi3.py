@@ -26,7 +26,6 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 import cosim
-from test_importer_fmisim import find_fmi_sim
 
 MODELS = [f.model for f in cosim.FMUS]
 PATHS = {f.model: (f.path, f.fmi3_path) for f in cosim.FMUS}
@@ -79,11 +78,9 @@ def test_fmpy_fmi3(model, versions, matrix_row, report):
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_fmi_sim_fmi3(model, tmp_path, versions, matrix_row, report):
+def test_fmi_sim_fmi3(model, fmi_sim, tmp_path, versions, matrix_row, report):
     row = matrix_row("fmi-sim", f"FMI 3.0 {model}", "fmi3")
-    binary = find_fmi_sim()
-    if binary is None:
-        pytest.skip("fmi-sim 0.7.0 not built (tests/python/importers/test_importer_fmisim.py builds it)")
+    binary = fmi_sim
     row.version = "0.7.0"
     row.reference = "fmpy FMI 3.0 run, same inputs"
     row.tolerance = 1e-9

@@ -10,7 +10,7 @@ process with a timeout, the prefix's wineserver killed afterwards). Tolerance: n
   of ms per call); the step, the inputs and the start values of each FMU are its row of
   ``SCENARIOS``;
 * coupled .ssp: ``fmu-master.exe`` (the project's master built for Windows, DLLs loaded
-  in-process) runs ``dist/quarter_car_mr_damper.ssp`` at full length, zero-order hold and
+  in-process) runs ``dist/release/quarter_car_mr_damper.ssp`` at full length, zero-order hold and
   ``ramp``; its CSV is byte-identical to the linux64 ``fmu-master``'s.
 
 Wine is not Windows: these runs show that the DLLs load with Windows' loader semantics, that
@@ -39,8 +39,9 @@ import wine
 from conftest import ROOT
 
 TOOL = "win64 (Wine)"
-FMUS = {f.model: f.path for f in cosim.FMUS}
-SSP = cosim.DIST / "quarter_car_mr_damper.ssp"
+#: the release FMUs (./scripts/build --all-platforms): the ones holding binaries/win64
+FMUS = {f.model: f.release_path for f in cosim.FMUS}
+SSP = cosim.RELEASE_DIST / "quarter_car_mr_damper.ssp"
 STEPS = 50
 WINE_TIMEOUT = 300
 
@@ -228,7 +229,7 @@ def test_windows_master_csv_equals_linux_master_csv(wine_ready, mode, tmp_path, 
     row.tolerance = 0.0
     row.short = "fmu-master.exe, full length"
     if not SSP.is_file():
-        pytest.fail(f"{SSP} missing: run ./scripts/build", pytrace=False)
+        pytest.fail(f"{SSP} missing: run ./scripts/build --all-platforms", pytrace=False)
     lin_csv, win_csv = tmp_path / "linux.csv", tmp_path / "win64.csv"
     r = subprocess.run([str(linux_master()), "simulate", str(SSP), "--interpolation", mode,
                         "--quiet", "--output", str(lin_csv)],
