@@ -8,8 +8,8 @@
 #                          (rust-web-src): rustup cannot download an AArch64 std here, so std is
 #                          built from source (-Zbuild-std), like the Windows one, and zig links
 #                          against its glibc 2.17 stubs (target suffix .2.17), like linux64.
-#                          Target dir: $TARGET/aarch64, so this compiler never touches the rustup
-#                          toolchain's artifacts or the Windows ones.
+#                          Target dir: $TARGET/cross, shared with the Windows build (same
+#                          rustc: the host build scripts and proc macros are compiled once).
 #   aarch64_build          the .so of every FMU of fmus.txt (what the release FMUs ship) in ONE
 #                          cargo invocation (std is built once); prints the output directory.
 #   aarch64_build_tests    fmu-master and the AArch64 builds of the test binaries
@@ -28,27 +28,13 @@ AARCH64_PLATFORM="aarch64-linux"
 # loader and glibc of libc6-arm64-cross, for qemu-aarch64 -L
 AARCH64_SYSROOT="/usr/aarch64-linux-gnu"
 
-aarch64_target_dir() { printf '%s/aarch64\n' "$(target_dir)"; }
-
-# cargo-zigbuild runs `cargo` from PATH: a private bin directory puts Debian's cargo and rustc
-# first (rustup's proxies in ~/.cargo/bin would otherwise win).
-aarch64_bin_dir() {
-    local dir cargo rustc
-    dir="$(aarch64_target_dir)/bin"
-    cargo="$(win64_tool cargo-web cargo)" || die "Debian's cargo (package cargo-web) not found: run ./scripts/setup"
-    rustc="$(win64_tool rustc-web rustc)" || die "Debian's rustc (package rustc-web) not found: run ./scripts/setup"
-    mkdir -p "$dir"
-    ln -sfn "$cargo" "$dir/cargo"
-    ln -sfn "$rustc" "$dir/rustc"
-    ln -sfn "${rustc%rustc}rustdoc" "$dir/rustdoc"
-    printf '%s\n' "$dir"
-}
+aarch64_target_dir() { cross_target_dir; }
 
 aarch64_cargo() {
     local bin zigbuild
     zigbuild="$VENV_DIR/bin/cargo-zigbuild"
     [ -x "$zigbuild" ] || die "cargo-zigbuild not found at $zigbuild: run ./scripts/setup"
-    bin="$(aarch64_bin_dir)" || exit 1
+    bin="$(cross_bin_dir)" || exit 1
     # Run from the target directory, with --manifest-path: cargo-zigbuild hands bindgen (fmi-sys)
     # the include directories `zig cc` reports, and zig reports them relative to the working
     # directory when they lie under it (.venv/...); build scripts run elsewhere, so from the

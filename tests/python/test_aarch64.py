@@ -69,7 +69,7 @@ TRIPLE = "aarch64-unknown-linux-gnu"
 BUILD = target_dir() / "fmu-build" / PLATFORM
 #: scripts/aarch64.sh's cargo output (fmu-master, the reliability test binaries in deps/:
 #: test-only, built by :func:`test_binaries_built` here, not by the release build)
-RELEASE = target_dir() / "aarch64" / TRIPLE / "release"
+RELEASE = target_dir() / "cross" / TRIPLE / "release"
 MASTER = RELEASE / "fmu-master"
 #: Debian's AArch64 glibc (libc6-arm64-cross): the dynamic loader and libc for qemu
 SYSROOT = Path("/usr/aarch64-linux-gnu")

@@ -56,8 +56,8 @@ case "$1" in
 esac
 exec {LAUNCHER} "$@"
 """
-#: where scripts/win64.sh's cargo puts fmu-master.exe and the DLLs
-RELEASE = WIN64 / TRIPLE / "release"
+#: where scripts/win64.sh's cargo puts fmu-master.exe and the DLLs (its cross_target_dir)
+RELEASE = target_dir() / "cross" / TRIPLE / "release"
 STANDIN_SRC = ROOT / "tests" / "win64" / "bcryptprimitives.c"
 
 
