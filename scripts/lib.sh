@@ -92,9 +92,13 @@ cross_build() {
             ;;
         *) die "cross_build: WHAT is libs or tests, not $what" ;;
     esac
-    log "$label: cargo $sub (Debian cargo) --release -Zbuild-std=std,panic_unwind --target $target" \
-        "${sel[*]}" >&2
-    "$cargo_fn" "$sub" --release -Zbuild-std=std,panic_unwind --target "$target" "${sel[@]}" "$@" >&2 \
+    # -Zbuild-std-features=panic-unwind: std without its default "backtrace" feature (gimli,
+    # addr2line, object, miniz_oxide, rustc-demangle: symbolizing backtraces, which the shipped
+    # binaries cannot use anyway, they are stripped); panics still unwind to the FMI boundary.
+    log "$label: cargo $sub (Debian cargo) --release -Zbuild-std=std,panic_unwind" \
+        "-Zbuild-std-features=panic-unwind --target $target ${sel[*]}" >&2
+    "$cargo_fn" "$sub" --release -Zbuild-std=std,panic_unwind -Zbuild-std-features=panic-unwind \
+        --target "$target" "${sel[@]}" "$@" >&2 \
         || die "$label cargo build ($what) failed (see the compiler output above)"
     log "$label: cargo build ($what) took $(elapsed "$t") s" >&2
     printf '%s/%s/release\n' "$dir" "$triple"
