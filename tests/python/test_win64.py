@@ -193,7 +193,7 @@ def test_msvcrt_pow_only_computes_powers_of_two(dll, tmp_path):
     disassembly of the unstripped DLL that the shipped one was stripped from (checked: stripping
     it again gives the shipped bytes)."""
     name, _, shipped = dll
-    built = wine.RELEASE / shipped.name
+    built = wine.target_dir() / "fmu-build" / "win64" / "unstripped" / shipped.name   # scripts/build keeps it
     if not built.is_file():
         pytest.fail(f"{built} is missing: run ./scripts/build --all-platforms", pytrace=False)
     again = tmp_path / shipped.name
