@@ -1,20 +1,30 @@
-"""Sweep throughput (docs/sweeps.md): the shipped example sweep (studies/sweeps/example.toml,
-120 runs of 2 s at 1 ms) run four ways on this machine, one after the other:
+"""Sweep throughput against the physics (docs/sweeps.md, docs/performance.md; issue 22).
 
-* bare: each run's ``fmu-master simulate`` command in a plain loop (no Python parsing, no
-  metrics): what the Rust master alone costs per run;
-* serial: ``scripts/sweep.py --serial`` (the engine without Dask: master + CSV + metrics);
-* Dask LocalCluster with 1 worker and with 2 workers (one process each, one thread), and 2
-  workers with 8 runs per task (``--chunk 8``).
+The shipped example sweep (studies/sweeps/example.toml: the quarter car with the MR damper on
+the bump, 6 metrics of 4 recorded columns) scaled up, on Dask LocalClusters of 1 and 2 workers
+(one process, one thread each, a fresh cluster per measurement), with both paths of the engine:
 
-Reported: runs per second, worker-seconds per run, the engine's overhead per run (worker
-time beyond the runs themselves: scheduling, transfer, idle), CPU per run of the master, peak
-memory of a master process and of a Dask worker, the Parquet bytes per run (results, and the
-optional time series). Writes out/bench/sweep.json. Nothing is asserted.
+* **per process** (``--per-process``, the path before issue 22): one ``fmu-master simulate`` per
+  run writing CSV to a pipe, parsed in Python; 8 runs per task (the CLI's default);
+* **batch** (the default): one long-lived ``fmu-master batch`` per worker, binary columns;
+  ``CHUNK`` runs per task.
+
+For runs of 2 s (``samples = 600``: 9000 runs; 900 runs too, for the memory) and of 60 s
+(``samples = 20``: 300 runs). The **physics limit** is steps per run x CPU time of one coupled
+step (``fmu-master simulate --record none --summary``: the stepping loop's thread CPU time over
+a 60 s run, the best of 3), divided by the workers.
+
+The machine may be shared: besides wall-clock runs/s, every row has the CPU time per run of
+the workers and their ``fmu-master`` processes (psutil, children included), which a loaded
+machine does not inflate the way it inflates wall time, and the 1-minute load average before
+and after. ``cpu_over_physics`` = CPU per run / physics per run: the cost of a run in units of
+its physics (1 = no overhead at all). Peak memory: the largest worker's peak RSS and the
+largest ``fmu-master batch``'s. Writes out/bench/sweep.json; nothing is asserted.
 """
 from __future__ import annotations
 
 import copy
+import json
 import logging
 import os
 import shutil
@@ -30,79 +40,126 @@ from sweeps import engine, runner  # scripts/ is on sys.path (common)
 from sweeps.spec import load, validate
 
 SPEC = C.REPO / "studies" / "sweeps" / "example.toml"
+CHUNK = 250
 
 
-def bare(spec, master: Path, tmp: Path) -> dict:
-    job = runner.Job.from_spec(spec, str(master))
-    runs = list(spec.runs())
-    cpu = 0.0
-    t0 = time.perf_counter()
-    for i, p in runs:
-        proc = subprocess.Popen(runner.command(job, p, tmp / "bare.csv"), stdin=subprocess.DEVNULL)
-        _, status, ru = os.wait4(proc.pid, 0)   # this child's own CPU time and peak memory
-        proc.returncode = os.waitstatus_to_exitcode(status)
-        if proc.returncode != 0:
-            raise RuntimeError(f"run {i}: fmu-master exited with {proc.returncode}")
-        cpu += ru.ru_utime + ru.ru_stime
-    wall = time.perf_counter() - t0
-    # ru_maxrss of a child forked from this (large) Python process counts its pages before the
-    # exec too: the master's own peak comes from GNU time, when installed, on one run
-    rss = None
-    if shutil.which("time") or Path("/usr/bin/time").is_file():
-        r = subprocess.run(["/usr/bin/time", "-f", "%M", *runner.command(job, runs[0][1], tmp / "bare.csv")],
-                           capture_output=True, text=True, stdin=subprocess.DEVNULL)
-        rss = int(r.stderr.strip().splitlines()[-1]) if r.returncode == 0 else None
-    return {"mode": "bare fmu-master loop", "runs": len(runs), "wall_s": wall, "runs_per_s": len(runs) / wall,
-            "cpu_s_per_run": cpu / len(runs), "peak_rss_kib": rss, "csv_bytes_per_run": (tmp / "bare.csv").stat().st_size}
+def scaled(spec, samples: int, stop: float):
+    raw = copy.deepcopy(spec.raw)
+    raw["random"]["samples"] = samples
+    raw["simulation"]["stop"] = stop
+    return validate(raw, SPEC)
+
+
+def step_cpu_s(spec, master: Path, tmp: Path) -> float:
+    """CPU seconds of one coupled step of the example's system (car + damper, zero-order hold),
+    from the master's own summary of a 60 s run without recording; the best of 3."""
+    s = scaled(spec, 1, 60.0)
+    job = runner.Job.from_spec(s, str(master))
+    best = float("inf")
+    for _ in range(3):
+        cmd = runner.command(job, dict(s.runs())[0], Path("/dev/null")) + ["--record", "none", "--summary", str(tmp / "s.json")]
+        subprocess.run(cmd, check=True, stdin=subprocess.DEVNULL, capture_output=True)
+        j = json.loads((tmp / "s.json").read_text())
+        best = min(best, j["cpu_s"] / j["steps"])
+    return best
+
+
+def _worker_usage():
+    """(CPU seconds of this worker and all its children, live or waited; peak RSS of the worker
+    and of its largest live child, KiB)."""
+    import resource
+    import psutil
+    p = psutil.Process()
+    t = p.cpu_times()
+    cpu = t.user + t.system + t.children_user + t.children_system
+    child_peak = 0
+    for c in p.children(recursive=True):
+        try:
+            ct = c.cpu_times()
+            cpu += ct.user + ct.system
+            for line in Path(f"/proc/{c.pid}/status").read_text().splitlines():
+                if line.startswith("VmHWM:"):
+                    child_peak = max(child_peak, int(line.split()[1]))
+        except (psutil.Error, OSError):
+            pass
+    return cpu, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, child_peak
+
+
+def measure(spec, master: Path, out: Path, workers: int, per_process: bool, chunk: int, physics_s: float) -> dict:
+    from distributed import Client, LocalCluster
+    load0 = os.getloadavg()[0]
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cl, Client(cl) as client:
+        before = client.run(_worker_usage)
+        client_cpu = time.process_time()
+        s = engine.run(spec, out, master=master, client=client, chunk=chunk, per_process=per_process,
+                       progress=False, log=lambda m: None)
+        client_cpu = time.process_time() - client_cpu
+        after = client.run(_worker_usage)
+    cpu = sum(after[w][0] - before[w][0] for w in after)
+    n = s["executed"]
+    cpu_run = cpu / n
+    limit = workers / physics_s
+    row = {"path": "per-process" if per_process else "batch", "workers": workers, "runs": n, "stop": spec.stop,
+           "chunk": chunk, "wall_s": s["wall_s"], "runs_per_s": s["runs_per_s"], "limit_runs_per_s": limit,
+           "wall_over_limit": limit / s["runs_per_s"],
+           "cpu_s_per_run": cpu_run, "physics_s_per_run": physics_s, "cpu_over_physics": cpu_run / physics_s,
+           "client_cpu_s_per_run": client_cpu / n,
+           "worker_peak_rss_mib": max(a[1] for a in after.values()) / 1024,
+           "master_peak_rss_mib": (max(a[2] for a in after.values()) / 1024) or None,
+           "failed": s["failed"], "retried_per_process": s["retried_per_process"],
+           "load_before": load0, "load_after": os.getloadavg()[0]}
+    C.progress(f"  {row['path']:11s} {workers} worker(s), {n} runs of {spec.stop:g} s: {row['runs_per_s']:8.1f} runs/s "
+               f"(limit {limit:8.1f}, x{row['wall_over_limit']:.2f}); CPU {cpu_run * 1e3:.3f} ms/run = "
+               f"x{row['cpu_over_physics']:.2f} the physics; worker peak {row['worker_peak_rss_mib']:.0f} MiB; "
+               f"load {load0:.1f}->{row['load_after']:.1f}")
+    return row
 
 
 def main() -> int:
     master = C.MASTER
     if not master.is_file():
         subprocess.run(["cargo", "build", "--release", "-p", "fmu-master", "--bin", "fmu-master"], check=True, cwd=C.REPO)
-    spec = load(SPEC)
+    base = load(SPEC)
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     rows = []
     try:
-        C.progress(f"sweep: {spec.n_runs} runs of {spec.stop} s at {spec.step * 1e3:g} ms, bare fmu-master loop")
-        rows.append(bare(spec, master, tmp))
-        quiet = dict(progress=False, log=lambda m: None)
-        C.progress("sweep: serial engine")
-        s = engine.run(spec, tmp / "serial", master=master, serial=True, **quiet)
-        rows.append({**s, "mode": "serial"})
-        from distributed import Client, LocalCluster
-        import psutil
-        for n, chunk in ((1, 1), (2, 1), (2, 8)):
-            C.progress(f"sweep: Dask LocalCluster, {n} worker(s), {chunk} run(s) per task")
-            with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                              silence_logs=logging.ERROR) as cl, Client(cl) as client:
-                s = engine.run(spec, tmp / f"w{n}c{chunk}", master=master, client=client, chunk=chunk, **quiet)
-                rss = client.run(lambda: psutil.Process().memory_info().rss)
-            rows.append({**s, "mode": f"LocalCluster, {n} worker{'s' if n > 1 else ''}" + (f", --chunk {chunk}" if chunk > 1 else ""),
-                         "worker_rss_mib": max(rss.values()) / 2**20})
-        same = all((tmp / d / "results.parquet").read_bytes() == (tmp / "serial" / "results.parquet").read_bytes()
-                   for d in ("w1c1", "w2c1", "w2c8"))
-        size = (tmp / "serial" / "results.parquet").stat().st_size
+        step = step_cpu_s(base, master, tmp)
+        C.progress(f"sweep: one coupled step of the example's system: {step * 1e9:.1f} ns CPU")
+        same = {}
+        for stop, samples, plan in (
+                (2.0, 600, [(True, 1, 8), (True, 2, 8), (False, 1, CHUNK), (False, 2, CHUNK)]),
+                (2.0, 60, [(False, 2, CHUNK)]),
+                (60.0, 20, [(True, 1, 8), (True, 2, 8), (False, 1, 10), (False, 2, 10)])):
+            spec = scaled(base, samples, stop)
+            physics = round((spec.stop - spec.start) / spec.step) * step
+            C.progress(f"sweep: {spec.n_runs} runs of {stop:g} s (physics {physics * 1e3:.3f} ms CPU per run)")
+            outs = []
+            for pp, w, chunk in plan:
+                o = tmp / f"{stop:g}-{samples}-{'pp' if pp else 'b'}-{w}"
+                rows.append(measure(spec, master, o, w, pp, chunk, physics))
+                outs.append(o)
+            ref = (outs[0] / "results.parquet").read_bytes()
+            same[f"{spec.n_runs} x {stop:g} s"] = all((o / "results.parquet").read_bytes() == ref for o in outs)
+        size = (tmp / "2-600-b-2" / "results.parquet").stat().st_size / 9000
         # the optional time series: 10 runs with output.timeseries = true, every output recorded
-        raw = copy.deepcopy(spec.raw)
+        raw = copy.deepcopy(base.raw)
         raw["grid"] = {"damper.u": [0.0, 2.0]}
         raw["random"]["samples"] = 5
         raw["output"] = {"timeseries": True}
         ts = validate(raw, SPEC)
-        engine.run(ts, tmp / "ts", master=master, serial=True, **quiet)
+        engine.run(ts, tmp / "ts", master=master, serial=True, progress=False, log=lambda m: None)
         files = list((tmp / "ts" / "timeseries").glob("*.parquet"))
         ts_bytes = sum(f.stat().st_size for f in files) / len(files)
-        out = {"spec": str(SPEC.relative_to(C.REPO)), "runs": spec.n_runs, "stop": spec.stop, "step": spec.step,
-               "steps_per_run": round((spec.stop - spec.start) / spec.step), "columns_recorded": len(spec.record),
-               "metrics": len(spec.metrics), "rows": rows, "parquet_bytes_per_run": size / spec.n_runs,
+        out = {"spec": str(SPEC.relative_to(C.REPO)), "step_cpu_s": step, "columns_recorded": len(base.record),
+               "metrics": len(base.metrics), "rows": rows, "parquet_bytes_per_run": size,
                "timeseries_bytes_per_run": ts_bytes, "timeseries_columns": len(ts.record) + 1,
-               "dask_equals_serial_bytes": same, "cpus": os.cpu_count(), "load_average": os.getloadavg()[0]}
+               "all_paths_same_results_bytes": same, "cpus": os.cpu_count()}
         p = C.save_json("sweep.json", out)
-        for r in rows:
-            C.progress(f"  {r['mode']}: {r['runs_per_s']:.1f} runs/s"
-                       + (f", engine overhead {r['engine_overhead_s_per_run'] * 1e3:.1f} ms/run" if r.get("engine_overhead_s_per_run") is not None else ""))
+        C.progress(f"sweep: results.parquet identical on every path and worker count: {same}")
         C.progress(f"wrote {p.relative_to(C.REPO)}")
     finally:
+        runner.close_masters()
         shutil.rmtree(tmp, ignore_errors=True)
     return 0
 

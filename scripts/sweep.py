@@ -3,8 +3,9 @@
 
 SPEC is a TOML or YAML file (studies/sweeps/example.toml; docs/sweeps.md): a system (an SSP,
 or FMUs and connections), a grid and/or a seeded random sample over ``<instance>.<variable>``
-parameters, metrics of the recorded outputs. Each run is one ``fmu-master simulate`` in a
-Dask task; results: OUT/results.parquet (one row per run: parameters, metrics, status,
+parameters, metrics of the recorded outputs. Each Dask task runs a chunk of runs on its
+worker's long-lived ``fmu-master batch`` (``--per-process``: one ``fmu-master simulate`` per
+run); results: OUT/results.parquet (one row per run: parameters, metrics, status,
 error), optional time series, OUT/sweep.json (the session's rate and engine overhead).
 
   ./scripts/run sweep studies/sweeps/example.toml                 # LocalCluster, one worker per core
@@ -68,6 +69,9 @@ def main(argv=None) -> int:
     ap.add_argument("--chunk", type=int, default=8,
                     help="runs per Dask task, the unit of resume (default 8: Dask's cost per task is then paid once "
                          "per 8 runs; 100 or more for 1e5+ runs)")
+    ap.add_argument("--per-process", action="store_true",
+                    help="one fmu-master simulate process per run, CSV on a pipe (the reference path; default: "
+                         "one fmu-master batch per worker, binary results)")
     ap.add_argument("--master", type=Path, help="the fmu-master binary (default: target/release/fmu-master)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--check", action="store_true", help="validate the spec, print the run count, run nothing")
@@ -88,7 +92,7 @@ def main(argv=None) -> int:
     master = a.master or runner.default_master(ROOT)
     try:
         s = engine.run(spec, out, master=master, serial=a.serial, workers=a.workers, scheduler=a.scheduler,
-                       resume=a.resume, chunk=a.chunk, progress=not a.no_progress,
+                       resume=a.resume, chunk=a.chunk, per_process=a.per_process, progress=not a.no_progress,
                        log=lambda m: print(m, file=sys.stderr, flush=True), hook=_test_sigint_hook())
     except (StoreError, FileNotFoundError) as e:
         print(f"sweep: {e}", file=sys.stderr)

@@ -41,10 +41,36 @@ impl log::Log for StderrLog {
     }
     fn log(&self, r: &log::Record) {
         if self.enabled(r.metadata()) {
-            eprintln!("[{}] {}: {}", r.target(), r.level(), r.args());
+            stderr_line(&format!("[{}] {}: {}", r.target(), r.level(), r.args()));
         }
     }
     fn flush(&self) {}
+}
+
+static CAPTURE: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// A line for stderr: printed, or kept while [`capture_stderr`] is on (`fmu-master batch`
+/// returns a run's lines with its result: the text a `simulate` process would have printed).
+pub fn stderr_line(line: &str) {
+    let mut c = CAPTURE.lock().unwrap_or_else(|p| p.into_inner());
+    match c.as_mut() {
+        Some(buf) => {
+            buf.push_str(line);
+            buf.push('\n');
+        }
+        None => eprintln!("{line}"),
+    }
+}
+
+/// Start keeping [`stderr_line`]s (`true`) or stop (`false`); returns the lines kept since the
+/// last call.
+pub fn capture_stderr(on: bool) -> String {
+    let mut c = CAPTURE.lock().unwrap_or_else(|p| p.into_inner());
+    let kept = c.take().unwrap_or_default();
+    if on {
+        *c = Some(String::new());
+    }
+    kept
 }
 
 /// Install [`StderrLog`] (once per process; later calls are ignored).

@@ -1,10 +1,16 @@
 //! `fmu-master simulate`: co-simulate an `.ssp` or FMUs with a connection list, write CSV.
+//! `fmu-master batch`: many such runs in one process (the sweep engine's path), each request
+//! the arguments of a `simulate`, each answer the recorded columns as binary `f64`.
 //! Run `fmu-master --help` for the options.
 
-use fmu_master::system::{Interpolation, Options, Record, SystemBuilder};
-use fmu_master::{Error, err, ssp};
+use fmu_master::fmu::Fmu;
+use fmu_master::system::{Interpolation, Options, Record, SystemBuilder, Trajectory};
+use fmu_master::{Error, err, ssp, stderr_line};
+use std::collections::HashMap;
+use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
 
 const HELP: &str = "\
 fmu-master: fixed-step FMI 2.0 Co-Simulation master (Jacobi)
@@ -41,12 +47,64 @@ OPTIONS:
                           later runs, instead of a temporary folder per run (for sweeps)
   --quiet                 no summary on stderr
   --verbose               also print the FMUs' info messages
+
+BATCH (the sweep engine, scripts/sweeps/runner.py):
+  fmu-master batch        read requests on stdin until EOF, answer each on stdout, in order.
+    request:  u32 n (little-endian), then n bytes: the arguments of one `fmu-master simulate`
+              (from `simulate` on) separated by NUL bytes
+    answer:   b'K', u32 columns, per column u32 length + UTF-8 name, u64 rows, then rows x
+              columns f64 (little-endian, row-major: the values the CSV would hold, exactly);
+              or b'E', u32 length, UTF-8 text: what `simulate` would have printed on stderr
+              (the FMUs' warnings and errors, then `fmu-master: error: ...`)
+    Each FMU and SSP is loaded (unzipped, its library opened) once per process, by path; every
+    run instantiates, sets up and initializes fresh instances of them, so a run starts from the
+    state a new `simulate` process starts from (the FMUs keep no state outside their instances).
+    --output is ignored (the answer is the output).
 ";
 
+/// Where a run's FMUs and SSPs come from: loaded for this run (`simulate`), or, in `batch`,
+/// loaded on first use and shared by the later runs (their builders cloned, the libraries
+/// and extractions kept).
+#[derive(Default)]
+struct Loader {
+    batch: bool,
+    fmus: HashMap<PathBuf, Arc<Fmu>>,
+    ssps: HashMap<PathBuf, (ssp::Ssd, SystemBuilder)>,
+}
+
+impl Loader {
+    fn ssp(&mut self, p: &PathBuf) -> Result<(ssp::Ssd, SystemBuilder), Error> {
+        if !self.batch {
+            return ssp::load(p);
+        }
+        if !self.ssps.contains_key(p) {
+            let loaded = ssp::load(p)?;
+            self.ssps.insert(p.clone(), loaded);
+        }
+        Ok(self.ssps[p].clone())
+    }
+    fn fmu(&mut self, b: SystemBuilder, name: &str, p: &PathBuf) -> Result<SystemBuilder, Error> {
+        if !self.batch || b.fmus().iter().any(|(n, _)| n == name) {
+            return b.fmu(name, p); // (the same message for a name given twice)
+        }
+        if !self.fmus.contains_key(p) {
+            let f = Fmu::load(p)?;
+            self.fmus.insert(p.clone(), f);
+        }
+        b.instance(name, &self.fmus[p])
+    }
+}
+
 fn parse_args(args: &[String]) -> Result<(), Error> {
+    simulate(args, &mut Loader::default()).map(|_| ())
+}
+
+/// One `simulate` (or `--help`: `None`); writes the CSV unless in a batch, where the caller
+/// sends the trajectory.
+fn simulate(args: &[String], loader: &mut Loader) -> Result<Option<Trajectory>, Error> {
     if args.is_empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help" {
         print!("{HELP}");
-        return Ok(());
+        return Ok(None);
     }
     if args[0] != "simulate" {
         return Err(err(format!("unknown command `{}` (try --help)", args[0])));
@@ -130,7 +188,7 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
             if !fmus.is_empty() {
                 return Err(err("give either an .ssp or --fmu/--connect, not both"));
             }
-            let (ssd, b) = ssp::load(p)?;
+            let (ssd, b) = loader.ssp(p)?;
             let b = connections.iter().fold(b, |b, (f, t)| b.connect(f, t));
             (b, ssd.start_time, ssd.stop_time)
         }
@@ -140,7 +198,7 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
             }
             let mut b = SystemBuilder::new();
             for (n, p) in &fmus {
-                b = b.fmu(n, p)?;
+                b = loader.fmu(b, n, p)?;
             }
             let b = connections.iter().fold(b, |b, (f, t)| b.connect(f, t));
             (b, None, None)
@@ -156,12 +214,14 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
     let mut system = builder.build(t0, Some(t_end))?;
     if interpolation == Interpolation::Ramp && !quiet {
         for l in system.zoh_only_links() {
-            eprintln!("fmu-master: {l}: zero-order hold (the FMUs provide no output derivative / cannot interpolate inputs)");
+            stderr_line(&format!("fmu-master: {l}: zero-order hold (the FMUs provide no output derivative / cannot interpolate inputs)"));
         }
     }
     let opts = Options { t0, t_end, h, interpolation, record, every };
     let traj = system.simulate(&opts)?;
-    traj.save_csv(&output)?;
+    if !loader.batch {
+        traj.save_csv(&output)?;
+    }
     let sim = t_end - t0;
     if let Some(p) = &summary {
         use fmu_master::bench::Json;
@@ -181,7 +241,7 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
         std::fs::write(p, j.render() + "\n").map_err(|e| err(format!("cannot write {}: {e}", p.display())))?;
     }
     if !quiet {
-        eprintln!(
+        stderr_line(&format!(
             "fmu-master: {} steps of {h} s ({:?}), {} components, {} connections: {:.3} s wall for {sim} s simulated = {:.4e} simulated s per wall s; {} rows -> {}",
             traj.steps,
             interpolation,
@@ -190,15 +250,85 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
             traj.wall,
             sim / traj.wall,
             traj.rows(),
-            output.display()
-        );
+            if loader.batch { "batch answer".into() } else { output.display().to_string() }
+        ));
+    }
+    Ok(Some(traj))
+}
+
+/// `fmu-master batch` (see HELP). A failing run is an `E` answer and the loop goes on; only
+/// unreadable input or a closed stdout ends it with an error. `FMU_MASTER_BATCH_TEST_ABORT=K`
+/// (tests/python/test_sweep.py only) aborts the process when the K-th request arrives, as a
+/// crash inside an FMU would, so the engine's recovery is tested deterministically.
+fn batch(args: &[String]) -> Result<(), Error> {
+    if let Some(a) = args.first() {
+        return Err(err(format!("batch takes no arguments, got `{a}` (requests come on stdin; try --help)")));
+    }
+    let abort_at: Option<u64> = match std::env::var("FMU_MASTER_BATCH_TEST_ABORT") {
+        Ok(v) => Some(v.parse().map_err(|_| err(format!("FMU_MASTER_BATCH_TEST_ABORT=`{v}` is not a request number")))?),
+        Err(_) => None,
+    };
+    fmu_master::init_logging(false);
+    let mut loader = Loader { batch: true, ..Loader::default() };
+    let mut input = std::io::BufReader::new(std::io::stdin().lock());
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let io = |e: std::io::Error| err(format!("batch: {e}"));
+    let mut k = 0u64;
+    loop {
+        let mut len = [0u8; 4];
+        match input.read_exact(&mut len) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(()),
+            Err(e) => return Err(io(e)),
+        }
+        let mut req = vec![0u8; u32::from_le_bytes(len) as usize];
+        input.read_exact(&mut req).map_err(io)?;
+        k += 1;
+        if abort_at == Some(k) {
+            std::process::abort();
+        }
+        let args: Vec<String> = match String::from_utf8(req) {
+            Ok(s) => s.split('\0').map(str::to_string).collect(),
+            Err(e) => return Err(err(format!("batch: request {k} is not UTF-8: {e}"))),
+        };
+        fmu_master::capture_stderr(true);
+        let result = match args.first().map(String::as_str) {
+            Some("simulate") => simulate(&args, &mut loader),
+            _ => Err(err(format!("batch: request {k} does not start with `simulate`"))),
+        };
+        let mut text = fmu_master::capture_stderr(false);
+        match result {
+            Ok(Some(traj)) => write_trajectory(&mut out, &traj).map_err(io)?,
+            Ok(None) => unreachable!("a request starting with `simulate` is a run"),
+            Err(e) => {
+                text.push_str(&format!("fmu-master: error: {e}\n"));
+                out.write_all(b"E").map_err(io)?;
+                out.write_all(&(text.len() as u32).to_le_bytes()).map_err(io)?;
+                out.write_all(text.as_bytes()).map_err(io)?;
+            }
+        }
+        out.flush().map_err(io)?;
+    }
+}
+
+fn write_trajectory(out: &mut impl Write, traj: &Trajectory) -> std::io::Result<()> {
+    out.write_all(b"K")?;
+    out.write_all(&(traj.columns.len() as u32).to_le_bytes())?;
+    for c in &traj.columns {
+        out.write_all(&(c.len() as u32).to_le_bytes())?;
+        out.write_all(c.as_bytes())?;
+    }
+    out.write_all(&(traj.rows() as u64).to_le_bytes())?;
+    for x in &traj.data {
+        out.write_all(&x.to_le_bytes())?;
     }
     Ok(())
 }
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match parse_args(&args) {
+    let result = if args.first().map(String::as_str) == Some("batch") { batch(&args[1..]) } else { parse_args(&args) };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("fmu-master: error: {e}");

@@ -164,13 +164,15 @@ pub fn grid(t0: f64, t_end: f64, h: f64) -> Result<(usize, bool), Error> {
     }
 }
 
-/// Components and connections, before instantiation.
-#[derive(Default)]
+/// Components and connections, before instantiation. A clone shares the loaded FMUs (their
+/// libraries and extractions): `fmu-master batch` builds every run's fresh instances from a
+/// clone of the builder it loaded once.
+#[derive(Default, Clone)]
 pub struct SystemBuilder {
     fmus: Vec<(String, Arc<Fmu>)>,
     connections: Vec<(String, String)>,
     params: Vec<(String, String)>,
-    keep: Vec<tempfile::TempDir>,
+    keep: Vec<Arc<tempfile::TempDir>>,
 }
 
 fn split(name: &str) -> Result<(&str, &str), Error> {
@@ -209,7 +211,7 @@ impl SystemBuilder {
     }
     /// Keep a directory alive as long as the system (the extracted SSP).
     pub fn keep_dir(mut self, d: tempfile::TempDir) -> Self {
-        self.keep.push(d);
+        self.keep.push(Arc::new(d));
         self
     }
     pub fn fmus(&self) -> &[(String, Arc<Fmu>)] {
@@ -303,7 +305,7 @@ pub struct System {
     pub links: Vec<Link>,
     /// Independent subsystems: (components, indices into `links` in exchange order).
     clusters: Vec<(Vec<usize>, Vec<usize>)>,
-    _keep: Vec<tempfile::TempDir>,
+    _keep: Vec<Arc<tempfile::TempDir>>,
 }
 
 /// Weakly connected components of the coupling graph, each with its links in `links` order.

@@ -118,7 +118,8 @@ def run(spec, out: Path, **kw) -> dict:
     """Execute every unfinished run of ``spec`` and assemble ``OUT/results.parquet``; returns
     the session's summary (also written to ``OUT/sweep.json``). Keywords: ``master`` (the
     fmu-master binary), ``serial``, ``workers``, ``scheduler``, ``client`` (where the runs
-    execute), ``resume``, ``chunk`` (runs per task), ``progress``, ``log``, and ``hook``.
+    execute), ``resume``, ``chunk`` (runs per task), ``progress``, ``log``, ``per_process`` (one
+    ``fmu-master simulate`` per run instead of the batch path: the reference), and ``hook``.
 
     ``hook(event, saved)``, for tests (tests/python/test_sweep.py, through scripts/sweep.py's
     ``SWEEP_TEST_SIGINT``), is called in this process at the moments a SIGINT is hardest to
@@ -132,7 +133,7 @@ def run(spec, out: Path, **kw) -> dict:
 
 def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = False, workers: int | None = None,
          scheduler: str | None = None, client=None, resume: bool = False, chunk: int = 1,
-         progress: bool = True, log=print, hook=None) -> dict:
+         progress: bool = True, log=print, hook=None, per_process: bool = False) -> dict:
     if chunk < 1:
         raise ValueError("chunk must be >= 1")
     if not Path(master).is_file():
@@ -141,14 +142,14 @@ def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = Fa
     params = dict(spec.runs())
     done = store.finished()
     todo = [(i, p) for i, p in params.items() if i not in done]
-    job = runner.Job.from_spec(spec, str(Path(master).resolve()))
+    job = runner.Job.from_spec(spec, str(Path(master).resolve()), batch=not per_process)
     tasks = list(_chunks(todo, chunk))
     mode = "serial" if serial else (f"scheduler {scheduler}" if scheduler else ("client" if client else f"LocalCluster"))
     log(f"sweep {spec.name}: {spec.n_runs} runs, {len(done)} already finished, {len(todo)} to run "
         f"({len(tasks)} tasks of <= {chunk}), {mode}")
     bar = tqdm(total=len(todo), unit="run", desc=spec.name, file=sys.stderr, disable=not progress, mininterval=0.5,
                smoothing=0.1)
-    stats = {"executed": 0, "failed": 0, "run_s": 0.0, "lost": 0}
+    stats = {"executed": 0, "failed": 0, "run_s": 0.0, "lost": 0, "retried": 0}
     n_workers = 1
     hook = hook or (lambda event, saved: None)
 
@@ -159,6 +160,11 @@ def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = Fa
             stats["executed"] += len(rows)
             stats["failed"] += sum(r["status"] != "ok" for r in rows)
             stats["run_s"] += sum(r.get("wall_s", 0.0) for r in rows)
+            retried = [r["run"] for r in rows if r.get("retried")]
+            stats["retried"] += len(retried)
+        if retried:
+            log(f"runs {retried[0]}..{retried[-1]}: the batch master stopped ({rows[-1]['retried']}); "
+                f"{len(retried)} runs retried one per process")
         bar.update(len(rows))
 
     def publish(rename):
@@ -213,7 +219,9 @@ def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = Fa
     wall = time.perf_counter() - t0
     summary = {"name": spec.name, "runs": spec.n_runs, "finished_before": len(done), "executed": stats["executed"],
                "failed": stats["failed"], "lost_tasks": stats["lost"], "mode": mode if not serial else "serial",
-               "workers": 1 if serial else n_workers, "chunk": chunk, "startup_s": startup, "wall_s": wall,
+               "workers": 1 if serial else n_workers, "chunk": chunk,
+               "path": "per-process" if per_process else "batch", "retried_per_process": stats["retried"],
+               "startup_s": startup, "wall_s": wall,
                "runs_per_s": stats["executed"] / wall if wall > 0 and stats["executed"] else None,
                "mean_run_s": stats["run_s"] / stats["executed"] if stats["executed"] else None,
                # worker-seconds per run beyond the run itself: scheduling, transfer, idle workers
@@ -240,11 +248,6 @@ def _total_threads(client) -> int:
 
 
 def _timed_chunk(job, runs):
-    """:func:`runner.execute_chunk` with each run's wall time (for the engine's overhead)."""
-    rows = []
-    for i, p in runs:
-        t = time.perf_counter()
-        row = runner.execute(job, i, p)
-        row["wall_s"] = time.perf_counter() - t
-        rows.append(row)
-    return rows
+    """:func:`runner.execute_chunk`: the rows with each run's wall time (for the engine's
+    overhead)."""
+    return runner.execute_chunk(job, runs)

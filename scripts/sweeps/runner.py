@@ -1,4 +1,4 @@
-"""One sweep run: ``fmu-master simulate`` in a subprocess, its CSV turned into metrics.
+"""Sweep runs on ``fmu-master``, their recorded columns turned into metrics.
 
 :func:`execute_chunk` is what a Dask task (or the serial loop) calls: it runs each
 ``(run_id, params)`` of the chunk with the same :class:`Job` and returns one row per run. A run
@@ -6,13 +6,31 @@ that fails (the master rejects a parameter, an FMU reports a non-finite state, a
 the process dies) becomes a row with ``status = "failed"`` and the error text; it never raises,
 so one bad run does not stop a sweep. Nothing here depends on where or in which order runs
 execute: a row is a pure function of the job and the run's parameters.
+
+Two paths give the same rows, bit for bit (tests/python/test_sweep.py):
+
+* **batch** (the default): one long-lived ``fmu-master batch`` per worker thread
+  (:class:`BatchMaster`) loads each system once; each run is a request with the arguments of a
+  ``simulate`` and comes back as the recorded columns in binary ``float64`` (the values the CSV
+  holds, without printing and parsing them), on fresh FMU instances. If that process dies (a
+  crash inside an FMU, a timeout), the chunk's unanswered runs are retried one per process and
+  their rows marked ``retried``;
+* **per process** (``Job.batch = False``, ``scripts/sweep.py --per-process``): one
+  ``fmu-master simulate`` per run writing CSV to a pipe, the reference the tests compare to.
+
+Either way the metrics are computed here, by :func:`row_from_columns`, from the same float64
+columns: one implementation of each metric (scripts/sweeps/metrics.py).
 """
 from __future__ import annotations
 
+import atexit
 import io
 import os
+import struct
 import subprocess
 import tempfile
+import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,9 +60,11 @@ class Job:
     cases: tuple = ()
     # recorded columns no metric reads: left out of a run whose series is not kept
     series_only: tuple[str, ...] = ()
+    # the batch path (fmu-master batch), else one fmu-master simulate per run
+    batch: bool = True
 
     @staticmethod
-    def from_spec(spec, master: str) -> "Job":
+    def from_spec(spec, master: str, batch: bool = True) -> "Job":
         return Job(master=str(master), system_args=tuple(spec.system_args), start=spec.start, stop=spec.stop,
                    step=spec.step, interpolation=spec.interpolation, parameters=tuple(spec.parameters.items()),
                    record=tuple(spec.record), metrics=tuple((n, tuple(m.items())) for n, m in spec.metrics.items()),
@@ -52,7 +72,7 @@ class Job:
                    else tuple(tuple(f.items()) for f in spec.timeseries),
                    cases=tuple((c.name, tuple(c.system_args), tuple(c.parameters.items()), tuple(c.record))
                                for c in spec.cases),
-                   series_only=tuple(spec.series_only))
+                   series_only=tuple(spec.series_only), batch=batch)
 
     def variant(self, params: dict) -> tuple[tuple[str, ...], tuple, tuple[str, ...], dict]:
         """``(system_args, parameters, record, the run's own parameters)`` of this run: its
@@ -116,9 +136,14 @@ def parse_csv(data: bytes) -> tuple[list[str], np.ndarray]:
     return header, np.column_stack([t.column(h).to_numpy() for h in header]) if t.num_rows else np.empty((0, len(header)))
 
 
+def _row(run_id: int) -> dict:
+    return {"run": int(run_id), "status": "ok", "error": None, "metrics": {}, "series": None}
+
+
 def execute(job: Job, run_id: int, params: dict) -> dict:
-    """Run one simulation; the row: ``run``, ``status``, ``error``, metrics, optional series."""
-    row = {"run": int(run_id), "status": "ok", "error": None, "metrics": {}, "series": None}
+    """Run one simulation in its own ``fmu-master simulate`` process; the row: ``run``,
+    ``status``, ``error``, metrics, optional series."""
+    row = _row(run_id)
     try:  # the CSV comes on stdout (no file to write, read and delete)
         r = subprocess.run(command(job, params, Path("-")), capture_output=True, timeout=job.timeout_s,
                            stdin=subprocess.DEVNULL)
@@ -134,6 +159,12 @@ def execute(job: Job, run_id: int, params: dict) -> dict:
         return {**row, "status": "failed", "error": f"cannot read the master's CSV: {type(e).__name__}: {e}"}
     if data.shape[0] == 0:
         return {**row, "status": "failed", "error": "the master's CSV has no rows"}
+    return row_from_columns(job, row, params, header, data)
+
+
+def row_from_columns(job: Job, row: dict, params: dict, header: list[str], data: np.ndarray) -> dict:
+    """The row of a run whose master finished: ``data`` (rows x columns, C order, float64) are
+    the recorded ``header`` columns; non-finite values fail the run, then the metrics."""
     cols = {h: data[:, k] for k, h in enumerate(header)}
     for name in header[1:]:
         bad = np.nonzero(~np.isfinite(cols[name]))[0]
@@ -159,8 +190,167 @@ def execute(job: Job, run_id: int, params: dict) -> dict:
 
 
 def execute_chunk(job: Job, runs: list[tuple[int, dict]]) -> list[dict]:
-    """What one task does: every run of the chunk, in order; one row each."""
-    return [execute(job, i, p) for i, p in runs]
+    """What one task does: every run of the chunk, in order; one row each, with its ``wall_s``
+    (and ``retried``: why, for a run of the batch path that had to be rerun in its own process)."""
+    rows: list[dict] = []
+    lost = None
+    if job.batch and runs:
+        rows, lost = _batch_master(job).run_chunk(job, runs)
+    for i, p in runs[len(rows):]:   # the per-process path, or what a dead batch master left
+        t = time.perf_counter()
+        row = execute(job, i, p)
+        row["wall_s"] = time.perf_counter() - t
+        if lost:
+            row["retried"] = lost
+        rows.append(row)
+    return rows
+
+
+def request(job: Job, params: dict) -> bytes:
+    """A batch request: the run's ``simulate`` arguments, NUL-separated, length-prefixed."""
+    body = "\0".join(command(job, params, Path("-"))[1:]).encode()
+    return struct.pack("<I", len(body)) + body
+
+
+class BatchMaster:
+    """One ``fmu-master batch`` process, kept for the worker's life (a Dask worker runs many
+    tasks with it; one per thread). Requests of a chunk are written by a feeder thread while
+    this one reads the answers (no pipe deadlock), each answer turned into its row at once."""
+
+    def __init__(self, master: str):
+        self.master = master
+        self.stderr = tempfile.TemporaryFile()
+        self.proc = subprocess.Popen([master, "batch"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=self.stderr)
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def close(self):
+        if self.proc.poll() is None:
+            try:
+                self.proc.stdin.close()
+                self.proc.wait(timeout=5)
+            except (OSError, subprocess.TimeoutExpired):
+                self.proc.kill()
+                self.proc.wait()
+        self.stderr.close()
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+
+    def _why(self) -> str:
+        rc = self.proc.wait()
+        self.stderr.seek(0)
+        tail = [ln.strip() for ln in self.stderr.read()[-2000:].decode(errors="replace").splitlines() if ln.strip()]
+        return f"fmu-master batch exited with status {rc}" + (f": {tail[-1]}" if tail else "")
+
+    def run_chunk(self, job: Job, runs: list[tuple[int, dict]]) -> tuple[list[dict], str | None]:
+        """``(rows, None)``: a row for every run; or, if the process died, the rows of the runs
+        it answered and why it died (the caller runs the rest one per process)."""
+        reqs = [request(job, p) for _, p in runs]
+        inp, out = self.proc.stdin, self.proc.stdout
+
+        def feed():
+            try:
+                for r in reqs:
+                    inp.write(r)
+                inp.flush()
+            except (BrokenPipeError, OSError, ValueError):
+                pass   # the process died: the reader sees EOF
+        progress = [time.monotonic()]
+        done = threading.Event()
+
+        def watchdog():   # one run longer than the timeout: kill, as `subprocess.run(timeout=)` does
+            while not done.wait(min(1.0, job.timeout_s)):
+                if time.monotonic() - progress[0] > job.timeout_s:
+                    self.proc.kill()
+                    return
+        feeder = threading.Thread(target=feed, daemon=True)
+        dog = threading.Thread(target=watchdog, daemon=True)
+        feeder.start()
+        dog.start()
+        rows: list[dict] = []
+        lost = None
+        try:
+            for run_id, params in runs:
+                t = time.perf_counter()
+                tag = out.read(1)
+                if tag == b"K":
+                    ncols, = struct.unpack("<I", _exact(out, 4))
+                    header = []
+                    for _ in range(ncols):
+                        n, = struct.unpack("<I", _exact(out, 4))
+                        header.append(_exact(out, n).decode())
+                    nrows, = struct.unpack("<Q", _exact(out, 8))
+                    data = np.frombuffer(_exact(out, 8 * nrows * ncols), dtype="<f8").reshape(nrows, ncols)
+                    row = _row(run_id)
+                    row = ({**row, "status": "failed", "error": "the master's CSV has no rows"} if nrows == 0
+                           else row_from_columns(job, row, params, header, data))
+                elif tag == b"E":
+                    n, = struct.unpack("<I", _exact(out, 4))
+                    row = {**_row(run_id), "status": "failed", "error": _error_text(_exact(out, n).decode(errors="replace"), 2)}
+                else:
+                    raise EOFError
+                progress[0] = time.monotonic()
+                row["wall_s"] = time.perf_counter() - t
+                rows.append(row)
+        except EOFError:
+            why = self._why() if time.monotonic() - progress[0] <= job.timeout_s else \
+                f"fmu-master batch did not answer within {job.timeout_s} s"
+            lost = why
+            _drop_master(self)
+        except BaseException:   # e.g. KeyboardInterrupt: the stream is mid-chunk, start afresh next time
+            _drop_master(self)
+            raise
+        finally:
+            done.set()
+        if lost is None:
+            feeder.join()
+        return rows, lost
+
+
+def _exact(f, n: int) -> bytes:
+    b = f.read(n)
+    if len(b) != n:
+        raise EOFError
+    return b
+
+
+_MASTERS: dict[tuple[int, str], BatchMaster] = {}
+_MASTERS_LOCK = threading.Lock()
+
+
+def _batch_master(job: Job) -> BatchMaster:
+    key = (threading.get_ident(), job.master)
+    with _MASTERS_LOCK:
+        m = _MASTERS.get(key)
+        if m is None or not m.alive():
+            if m is not None:
+                m.close()
+            m = _MASTERS[key] = BatchMaster(job.master)
+        return m
+
+
+def _drop_master(m: BatchMaster) -> None:
+    with _MASTERS_LOCK:
+        for k, v in list(_MASTERS.items()):
+            if v is m:
+                del _MASTERS[k]
+    m.kill()
+    m.stderr.close()
+
+
+@atexit.register
+def close_masters() -> None:
+    """End every batch master of this process (their stdin closed: they exit at EOF)."""
+    with _MASTERS_LOCK:
+        ms = list(_MASTERS.values())
+        _MASTERS.clear()
+    for m in ms:
+        m.close()
 
 
 def default_master(root: Path) -> Path:

@@ -409,3 +409,130 @@ def test_ride_metrics_of_a_sweep_equal_the_ride_study(tmp_path, master):
         assert got[law]["tyre"] == want["rms_tyre_rel"], (law, got[law]["tyre"], want["rms_tyre_rel"])
         assert got[law]["p_coil"] == want["mean_p_coil"], (law, got[law]["p_coil"], want["mean_p_coil"])
     assert got[2]["a_w"] != got[3]["a_w"]   # the law reached the controller
+
+
+# --- the batch path (fmu-master batch) against the per-process reference ---------------------------
+
+def _files(out: Path) -> dict[str, bytes]:
+    """results.parquet and every kept time series, by name."""
+    got = {"results.parquet": (out / "results.parquet").read_bytes()}
+    for q in sorted((out / "timeseries").glob("*.parquet")) if (out / "timeseries").is_dir() else []:
+        got[q.name] = q.read_bytes()
+    return got
+
+
+def test_the_per_process_path_gives_the_batch_rows_bit_for_bit(spec200, serial200, master, tmp_path):
+    """The 200-run spec: serial200 is the batch path (the default); one simulate per run gives
+    the same results.parquet, byte for byte."""
+    s = engine.run(load(spec200), tmp_path / "o", master=master, serial=True, per_process=True, progress=False,
+                   log=lambda m: None)
+    assert s["executed"] == 200 and s["path"] == "per-process" and s["retried_per_process"] == 0
+    _same_results(serial200, tmp_path / "o" / "results.parquet")
+
+
+@pytest.fixture
+def failing_metric():
+    """A metric that raises for about half of the runs, by a bit of their data (registered for
+    this test only; a serial sweep runs in this process, so its runs see it)."""
+    from sweeps import metrics
+
+    @metrics.register("test_odd_fails", columns=("column",))
+    def odd_fails(t, cols, column):
+        if int(np.asarray(cols[column]).view(np.uint64)[-1]) >> 20 & 1:
+            raise ArithmeticError("odd final value")
+        return float(cols[column][-1])
+    yield "test_odd_fails"
+    del metrics.REGISTRY["test_odd_fails"]
+
+
+def _both_paths(spec: Path, master: Path, tmp_path: Path, chunk=1):
+    outs = {}
+    for name, pp in (("batch", False), ("per-process", True)):
+        s = engine.run(load(spec), tmp_path / name, master=master, serial=True, per_process=pp, chunk=chunk,
+                       progress=False, log=lambda m: None)
+        outs[name] = (s, tmp_path / name)
+    return outs
+
+
+def test_failed_runs_are_the_same_rows_on_both_paths(tmp_path, master, failing_metric):
+    """A rejected parameter, a non-finite state and a metric that raises: the same rows (error
+    texts included) from one batch master for the whole chunk as from one process per run, and
+    the bad runs do not stop the good ones of their chunk."""
+    raw = copy.deepcopy(BASE)
+    del raw["random"]
+    raw["grid"] = {"damper.rho": [1000.0, -1.0, 500.0], "car.k": [12500.0, 1e308], "car.m_b": [300.0, 330.0, 360.0, 400.0]}
+    raw["metrics"] = dict(BASE["metrics"], odd={"kind": failing_metric, "column": "car.z_b"})
+    spec = _write(tmp_path, raw)
+    outs = _both_paths(spec, master, tmp_path, chunk=24)
+    sb, ob = outs["batch"]
+    sp, op = outs["per-process"]
+    assert sb["executed"] == sp["executed"] == 24 and sb["failed"] == sp["failed"]
+    assert sb["retried_per_process"] == 0
+    assert _files(ob) == _files(op)
+    rows = pq.read_table(ob / "results.parquet").to_pylist()
+    errors = {r["error"] for r in rows if r["status"] == "failed"}
+    assert any("rho" in e and "-1" in e for e in errors)
+    assert any("non-finite state" in e for e in errors)
+    assert any("metric odd" in e and "odd final value" in e for e in errors)
+    assert any(r["status"] == "ok" for r in rows)
+
+
+@pytest.fixture
+def fresh_masters():
+    """No batch master left over from an earlier test (each is kept for its thread's life)."""
+    runner.close_masters()
+    yield
+    runner.close_masters()
+
+
+def test_a_crashed_batch_master_loses_only_its_chunks_unfinished_runs(tmp_path, master, monkeypatch, fresh_masters):
+    """Every batch master aborts (SIGABRT, as a crash inside an FMU would end it) when its 3rd
+    request arrives: with chunks of 3, each chunk's first two runs come from the batch master and
+    the third is retried in its own process, reported as such; the rows are the per-process
+    reference's, bit for bit."""
+    raw = copy.deepcopy(BASE)
+    del raw["random"]
+    raw["grid"] = {"damper.rho": [1000.0, -1.0, 500.0], "car.k": [12500.0, 1e308]}
+    spec = _write(tmp_path, raw)
+    ref = engine.run(load(spec), tmp_path / "ref", master=master, serial=True, per_process=True, chunk=3,
+                     progress=False, log=lambda m: None)
+    monkeypatch.setenv("FMU_MASTER_BATCH_TEST_ABORT", "3")
+    logged = []
+    s = engine.run(load(spec), tmp_path / "o", master=master, serial=True, chunk=3, progress=False, log=logged.append)
+    assert s["executed"] == ref["executed"] == 6 and s["failed"] == ref["failed"] == 4
+    assert s["retried_per_process"] == 2
+    assert _files(tmp_path / "o") == _files(tmp_path / "ref")
+    parts = {r["run"]: r for q in (tmp_path / "o" / "parts").glob("*.json") for r in json.loads(q.read_text())}
+    assert sorted(i for i, r in parts.items() if r.get("retried")) == [2, 5]
+    assert all("fmu-master batch exited with status" in parts[i]["retried"] for i in (2, 5))
+    assert sum("retried one per process" in m for m in logged) == 2
+
+
+def test_cases_and_filtered_series_are_the_same_on_both_paths(tmp_path, master):
+    """[cases] (one replacing an FMU and dropping an instance) and the time series of some runs
+    only: the batch master loads each variant's FMUs once and gives the per-process files."""
+    raw = {
+        "name": "cases", "seed": 1,
+        "system": {
+            "fmus": {"car": str(ROOT / "dist/quarter_car.fmu"), "road": str(ROOT / "dist/road.fmu"),
+                     "damper": str(ROOT / "dist/mr_damper.fmu"),
+                     "ctrl": str(ROOT / "dist/semi_active_controller.fmu")},
+            "connections": ["road.z_r -> car.z_r", "car.v_rel -> damper.v_rel", "damper.F -> car.F_d",
+                            "car.v_b -> ctrl.v_b", "car.v_w -> ctrl.v_w", "car.v_rel -> ctrl.v_rel",
+                            "damper.w -> ctrl.w", "ctrl.u -> damper.u"]},
+        "cases": {"passive": {"fmus": {"damper": str(ROOT / "dist/passive_damper.fmu")}, "drop": ["ctrl"]},
+                  "MR 1 V": {"drop": ["ctrl"], "parameters": {"damper.u": 1.0}},
+                  "skyhook": {"parameters": {"ctrl.law": 2}}},
+        "simulation": {"stop": 1.0, "step": 1e-3, "interpolation": "ramp"},
+        "parameters": {"car.road": 0, "road.kind": 5, "road.iso_class": 3, "road.speed": 20.0},
+        "grid": {"road.seed": [1, 2]},
+        "metrics": {"a_w": {"kind": "rms_wk", "column": "car.a_b", "warmup": 0.2},
+                    "p_coil": {"kind": "mean", "column": "damper.P_coil", "warmup": 0.2}},
+        "output": {"record": ["car.z_b", "road.z_r"], "timeseries": [{"road.seed": 1}]},
+    }
+    spec = _write(tmp_path, raw)
+    outs = _both_paths(spec, master, tmp_path, chunk=6)
+    assert outs["batch"][0]["executed"] == 6 and outs["batch"][0]["failed"] == 0
+    got, want = _files(outs["batch"][1]), _files(outs["per-process"][1])
+    assert len(got) == 1 + 3      # results and the series of the three seed-1 runs
+    assert got == want
