@@ -319,6 +319,12 @@ fn write_trajectory(out: &mut impl Write, traj: &Trajectory) -> std::io::Result<
         out.write_all(c.as_bytes())?;
     }
     out.write_all(&(traj.rows() as u64).to_le_bytes())?;
+    if cfg!(target_endian = "little") {
+        // SAFETY: f64 has no padding and every byte pattern is a valid u8; the slice covers
+        // exactly the vector's initialized elements.
+        let bytes = unsafe { std::slice::from_raw_parts(traj.data.as_ptr().cast::<u8>(), std::mem::size_of_val(&traj.data[..])) };
+        return out.write_all(bytes);
+    }
     for x in &traj.data {
         out.write_all(&x.to_le_bytes())?;
     }

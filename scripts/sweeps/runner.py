@@ -101,19 +101,36 @@ def text(x) -> str:
 
 
 def command(job: Job, params: dict, csv: Path) -> list[str]:
+    """The run's ``fmu-master simulate`` command line."""
+    head, own = _command_parts(job, params, str(csv))
+    return [*head, *own]
+
+
+def _command_parts(job: Job, params: dict, output: str, _cache: dict = {}) -> tuple[list[str], list[str]]:
+    """(the arguments every run of the same case, series choice and output shares, computed
+    once per job; the run's own ``--param``s)."""
     keep = job.keeps_series(params)
+    key = (id(job), params.get("case"), keep, output)
     system_args, fixed, record, params = job.variant(params)
-    if not keep:
-        record = tuple(c for c in record if c not in job.series_only) or record
-    cmd = [job.master, "simulate", *system_args, "--start", text(job.start), "--stop", text(job.stop),
-           "--step", text(job.step), "--interpolation", job.interpolation, "--record", ",".join(record),
-           "--output", str(csv), "--quiet"]
-    if job.fmu_cache:
-        cache = job.fmu_cache if job.fmu_cache != "auto" else os.path.join(tempfile.gettempdir(), f"fmu-master-cache-{os.getuid()}")
-        cmd += ["--fmu-cache", cache]
-    for n, v in list(fixed) + list(params.items()):
-        cmd += ["--param", f"{n}={text(v)}"]
-    return cmd
+    head = _cache.get(key)
+    if head is None or head[0] is not job:
+        if not keep:
+            record = tuple(c for c in record if c not in job.series_only) or record
+        cmd = [job.master, "simulate", *system_args, "--start", text(job.start), "--stop", text(job.stop),
+               "--step", text(job.step), "--interpolation", job.interpolation, "--record", ",".join(record),
+               "--output", output, "--quiet"]
+        if job.fmu_cache:
+            cache = job.fmu_cache if job.fmu_cache != "auto" else os.path.join(tempfile.gettempdir(), f"fmu-master-cache-{os.getuid()}")
+            cmd += ["--fmu-cache", cache]
+        for n, v in fixed:
+            cmd += ["--param", f"{n}={text(v)}"]
+        if len(_cache) > 64:
+            _cache.clear()
+        head = _cache[key] = (job, cmd)
+    own = []
+    for n, v in params.items():
+        own += ["--param", f"{n}={text(v)}"]
+    return head[1], own
 
 
 def _error_text(stderr: str, rc: int) -> str:
@@ -166,7 +183,7 @@ def row_from_columns(job: Job, row: dict, params: dict, header: list[str], data:
     """The row of a run whose master finished: ``data`` (rows x columns, C order, float64) are
     the recorded ``header`` columns; non-finite values fail the run, then the metrics."""
     cols = {h: data[:, k] for k, h in enumerate(header)}
-    for name in header[1:]:
+    for name in (header[1:] if not np.isfinite(data[:, 1:]).all() else ()):   # the first bad value, by column
         bad = np.nonzero(~np.isfinite(cols[name]))[0]
         if bad.size:
             return {**row, "status": "failed", "error": f"non-finite {name} = {cols[name][bad[0]]} at t = {cols['time'][bad[0]]}"}
@@ -208,7 +225,8 @@ def execute_chunk(job: Job, runs: list[tuple[int, dict]]) -> list[dict]:
 
 def request(job: Job, params: dict) -> bytes:
     """A batch request: the run's ``simulate`` arguments, NUL-separated, length-prefixed."""
-    body = "\0".join(command(job, params, Path("-"))[1:]).encode()
+    head, own = _command_parts(job, params, "-")
+    body = "\0".join(head[1:] + own).encode()
     return struct.pack("<I", len(body)) + body
 
 
