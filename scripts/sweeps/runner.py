@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import atexit
 import io
+import multiprocessing.util
 import os
 import struct
 import subprocess
@@ -363,12 +364,17 @@ def _drop_master(m: BatchMaster) -> None:
 
 @atexit.register
 def close_masters() -> None:
-    """End every batch master of this process (their stdin closed: they exit at EOF)."""
+    """End every batch master of this process (their stdin closed: they exit at EOF) and reap
+    them. Run at exit, and in a multiprocessing child (a Dask worker), which skips atexit, by
+    multiprocessing's own exit finalizers."""
     with _MASTERS_LOCK:
         ms = list(_MASTERS.values())
         _MASTERS.clear()
     for m in ms:
         m.close()
+
+
+multiprocessing.util.Finalize(None, close_masters, exitpriority=10)
 
 
 def default_master(root: Path) -> Path:

@@ -365,6 +365,14 @@ def test_the_csv_is_read_exactly(master, tmp_path):
 
 # --- the ride study's figures as sweep metrics ---------------------------------------------------
 
+# the car on the road FMU with the MR damper under the semi-active controller (FMUs + connections)
+CLOSED_LOOP = {
+    "fmus": {"car": str(ROOT / "dist/quarter_car.fmu"), "road": str(ROOT / "dist/road.fmu"),
+             "damper": str(ROOT / "dist/mr_damper.fmu"), "ctrl": str(ROOT / "dist/semi_active_controller.fmu")},
+    "connections": ["road.z_r -> car.z_r", "car.v_rel -> damper.v_rel", "damper.F -> car.F_d",
+                    "car.v_b -> ctrl.v_b", "car.v_w -> ctrl.v_w", "car.v_rel -> ctrl.v_rel",
+                    "damper.w -> ctrl.w", "ctrl.u -> damper.u"]}
+
 def test_the_shipped_semi_active_example_is_valid():
     s = load(ROOT / "studies" / "sweeps" / "semi_active.toml")
     runs = dict(s.runs())
@@ -381,13 +389,7 @@ def test_ride_metrics_of_a_sweep_equal_the_ride_study(tmp_path, master):
 
     raw = {
         "name": "ride2", "seed": 1,
-        "system": {
-            "fmus": {"car": str(ROOT / "dist/quarter_car.fmu"), "road": str(ROOT / "dist/road.fmu"),
-                     "damper": str(ROOT / "dist/mr_damper.fmu"),
-                     "ctrl": str(ROOT / "dist/semi_active_controller.fmu")},
-            "connections": ["road.z_r -> car.z_r", "car.v_rel -> damper.v_rel", "damper.F -> car.F_d",
-                            "car.v_b -> ctrl.v_b", "car.v_w -> ctrl.v_w", "car.v_rel -> ctrl.v_rel",
-                            "damper.w -> ctrl.w", "ctrl.u -> damper.u"]},
+        "system": copy.deepcopy(CLOSED_LOOP),
         "simulation": {"stop": 4.0, "step": 1e-3, "interpolation": "ramp"},
         "parameters": {"car.road": 0, "road.kind": 5, "road.iso_class": 3, "road.speed": 20.0, "road.seed": 7},
         "grid": {"ctrl.law": [2, 3]},
@@ -513,13 +515,7 @@ def test_cases_and_filtered_series_are_the_same_on_both_paths(tmp_path, master):
     only: the batch master loads each variant's FMUs once and gives the per-process files."""
     raw = {
         "name": "cases", "seed": 1,
-        "system": {
-            "fmus": {"car": str(ROOT / "dist/quarter_car.fmu"), "road": str(ROOT / "dist/road.fmu"),
-                     "damper": str(ROOT / "dist/mr_damper.fmu"),
-                     "ctrl": str(ROOT / "dist/semi_active_controller.fmu")},
-            "connections": ["road.z_r -> car.z_r", "car.v_rel -> damper.v_rel", "damper.F -> car.F_d",
-                            "car.v_b -> ctrl.v_b", "car.v_w -> ctrl.v_w", "car.v_rel -> ctrl.v_rel",
-                            "damper.w -> ctrl.w", "ctrl.u -> damper.u"]},
+        "system": copy.deepcopy(CLOSED_LOOP),
         "cases": {"passive": {"fmus": {"damper": str(ROOT / "dist/passive_damper.fmu")}, "drop": ["ctrl"]},
                   "MR 1 V": {"drop": ["ctrl"], "parameters": {"damper.u": 1.0}},
                   "skyhook": {"parameters": {"ctrl.law": 2}}},
