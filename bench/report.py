@@ -318,30 +318,31 @@ def main() -> None:
 
     # 8 ------------------------------------------------------------------------------------
     if sw:
-        L += ["## 8. Sweeps on Dask", "",
-              f"The shipped example sweep ({sw['spec']}: {sw['runs']} runs of {sw['stop']} s at {sw['step'] * 1e3:g} ms, "
-              f"{sw['columns_recorded']} columns recorded, {sw['metrics']} metrics), one way after the other, wall time "
-              f"(machine: {sw['cpus']} cores, load average {sw['load_average']:.1f}). Engine overhead = worker-seconds per "
-              "run beyond the run itself (scheduling, transfer, idle workers).", "",
-              "| how | runs/s | worker-s per run | engine overhead per run [ms] | peak memory |", "|---|---:|---:|---:|---:|"]
+        L += ["## 8. Sweeps on Dask: per process and batch against the physics", "",
+              f"The shipped example sweep ({sw['spec']}, {sw['columns_recorded']} columns recorded, {sw['metrics']} "
+              f"metrics) scaled up, on fresh LocalClusters; physics limit = steps per run x "
+              f"{sw['step_cpu_s'] * 1e9:.1f} ns per coupled step (CPU, `fmu-master --summary`"
+              + (f"; {sw['recorded_step_cpu_s'] * 1e9:.1f} ns recording the columns" if sw.get("recorded_step_cpu_s") else "")
+              + f") / workers. CPU = the workers and their masters per run ({sw['cpus']} cores; load average per row).", "",
+              "| runs | path | workers | chunk | runs/s | limit | wall / limit | CPU per run [ms] | CPU / physics | worker peak [MiB] | load |",
+              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
         for x in sw["rows"]:
-            w = x.get("workers", 1)
-            mem = (f"master {x['peak_rss_kib'] / 1024:.1f} MiB" if x.get("peak_rss_kib")
-                   else (f"worker {x['worker_rss_mib']:.0f} MiB" if "worker_rss_mib" in x else ""))
-            ov_ = x.get("engine_overhead_s_per_run")
-            L.append(f"| {x['mode']} | {x['runs_per_s']:.1f} | {w / x['runs_per_s']:.4f} | "
-                     f"{'—' if ov_ is None else f'{ov_ * 1e3:.1f}'} | {mem} |")
-        b = sw["rows"][0]
-        L += ["", f"CPU per run of the master alone: {b['cpu_s_per_run'] * 1e3:.1f} ms ({sw['steps_per_run']} coupled steps "
-              f"at 1 ms, under 0.4 ms of stepping: the rest is process start, loading the FMUs from the extraction "
-              f"cache (`--fmu-cache`), instantiation, writing the CSV). Results Parquet: {sw['parquet_bytes_per_run']:.0f} B per run; optional time series "
-              f"({sw['timeseries_columns']} columns): {sw['timeseries_bytes_per_run'] / 1024:.0f} KiB per run. Dask results "
-              f"identical to the serial run byte for byte: {sw['dask_equals_serial_bytes']}."]
-        w2 = next((x for x in sw["rows"] if "2 workers" in x["mode"] and "chunk" not in x["mode"]), None)
-        ser = next((x for x in sw["rows"] if x["mode"] == "serial"), None)
-        if w2 and ser:
-            summary.append(f"sweeps: bare master {b['runs_per_s']:.1f} runs/s, serial engine {ser['runs_per_s']:.1f}, "
-                           f"2 Dask workers {w2['runs_per_s']:.1f} runs/s, engine overhead {w2['engine_overhead_s_per_run'] * 1e3:.1f} ms/run")
+            L.append(f"| {x['runs']} x {x['stop']:g} s | {x['path']} | {x['workers']} | {x['chunk']} | {x['runs_per_s']:.1f} | "
+                     f"{x['limit_runs_per_s']:.0f} | {x['wall_over_limit']:.1f} | {x['cpu_s_per_run'] * 1e3:.3f} | "
+                     f"{x['cpu_over_physics']:.2f} | {x['worker_peak_rss_mib']:.0f} | {x['load_before']:.1f}-{x['load_after']:.1f} |")
+        L += ["", f"Results Parquet: {sw['parquet_bytes_per_run']:.0f} B per run; optional time series "
+              f"({sw['timeseries_columns']} columns): {sw['timeseries_bytes_per_run'] / 1024:.0f} KiB per run. "
+              f"results.parquet identical on every path and worker count: {sw['all_paths_same_results_bytes']}."]
+        best = {}
+        for x in sw["rows"]:
+            k = (x["stop"], x["path"])
+            if x["workers"] == 2 and x["runs"] > best.get(k, {}).get("runs", 0):   # the largest sweep
+                best[k] = x
+        for stop in sorted({k[0] for k in best}):
+            pp, bt = best.get((stop, "per-process")), best.get((stop, "batch"))
+            if pp and bt:
+                summary.append(f"sweeps, {stop:g} s runs on 2 workers: {pp['runs_per_s']:.1f} -> {bt['runs_per_s']:.1f} runs/s "
+                               f"(batch path), CPU {pp['cpu_over_physics']:.1f}x -> {bt['cpu_over_physics']:.2f}x the physics")
         L.append("")
 
     L += ["## Summary", ""] + [f"* {s}" for s in summary if s] + [""]

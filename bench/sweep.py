@@ -50,14 +50,15 @@ def scaled(spec, samples: int, stop: float):
     return validate(raw, SPEC)
 
 
-def step_cpu_s(spec, master: Path, tmp: Path) -> float:
+def step_cpu_s(spec, master: Path, tmp: Path, record: bool = False) -> float:
     """CPU seconds of one coupled step of the example's system (car + damper, zero-order hold),
-    from the master's own summary of a 60 s run without recording; the best of 3."""
+    from the master's own summary of a 60 s run without recording (``record``: with the
+    sweep's recorded columns, for the breakdown); the best of 3."""
     s = scaled(spec, 1, 60.0)
     job = runner.Job.from_spec(s, str(master))
     best = float("inf")
     for _ in range(3):
-        cmd = runner.command(job, dict(s.runs())[0], Path("/dev/null")) + ["--record", "none", "--summary", str(tmp / "s.json")]
+        cmd = runner.command(job, dict(s.runs())[0], Path("/dev/null")) + ([] if record else ["--record", "none"]) + ["--summary", str(tmp / "s.json")]
         subprocess.run(cmd, check=True, stdin=subprocess.DEVNULL, capture_output=True)
         j = json.loads((tmp / "s.json").read_text())
         best = min(best, j["cpu_s"] / j["steps"])
@@ -125,7 +126,9 @@ def main() -> int:
     rows = []
     try:
         step = step_cpu_s(base, master, tmp)
-        C.progress(f"sweep: one coupled step of the example's system: {step * 1e9:.1f} ns CPU")
+        recorded = step_cpu_s(base, master, tmp, record=True)
+        C.progress(f"sweep: one coupled step of the example's system: {step * 1e9:.1f} ns CPU "
+                   f"({recorded * 1e9:.1f} ns recording the sweep's {len(base.record)} columns)")
         same = {}
         for stop, samples, plan in (
                 (2.0, 600, [(True, 1, 8), (True, 2, 8), (False, 1, CHUNK), (False, 2, CHUNK)]),
@@ -151,7 +154,7 @@ def main() -> int:
         engine.run(ts, tmp / "ts", master=master, serial=True, progress=False, log=lambda m: None)
         files = list((tmp / "ts" / "timeseries").glob("*.parquet"))
         ts_bytes = sum(f.stat().st_size for f in files) / len(files)
-        out = {"spec": str(SPEC.relative_to(C.REPO)), "step_cpu_s": step, "columns_recorded": len(base.record),
+        out = {"spec": str(SPEC.relative_to(C.REPO)), "step_cpu_s": step, "recorded_step_cpu_s": recorded, "columns_recorded": len(base.record),
                "metrics": len(base.metrics), "rows": rows, "parquet_bytes_per_run": size,
                "timeseries_bytes_per_run": ts_bytes, "timeseries_columns": len(ts.record) + 1,
                "all_paths_same_results_bytes": same, "cpus": os.cpu_count()}
