@@ -239,8 +239,10 @@ class BatchMaster:
     def __init__(self, master: str):
         self.master = master
         self.stderr = tempfile.TemporaryFile()
+        # its own process group: a Ctrl-C meant for the sweep reaches Python (which drops a
+        # master caught mid-chunk), not the master; it exits on its own when stdin closes
         self.proc = subprocess.Popen([master, "batch"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=self.stderr)
+                                     stderr=self.stderr, process_group=0)
 
     def alive(self) -> bool:
         return self.proc.poll() is None
@@ -253,12 +255,18 @@ class BatchMaster:
             except (OSError, subprocess.TimeoutExpired):
                 self.proc.kill()
                 self.proc.wait()
+        self.proc.stdout.close()
         self.stderr.close()
 
     def kill(self):
         if self.proc.poll() is None:
             self.proc.kill()
         self.proc.wait()
+        for f in (self.proc.stdin, self.proc.stdout):
+            try:
+                f.close()
+            except (OSError, ValueError):
+                pass   # the feeder thread may be writing to a pipe that broke
 
     def _why(self) -> str:
         rc = self.proc.wait()
