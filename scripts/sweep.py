@@ -66,9 +66,10 @@ def main(argv=None) -> int:
     where.add_argument("--serial", action="store_true", help="no Dask: run every run here, in order")
     ap.add_argument("--out", type=Path, help="output directory (default: out/sweeps/<spec name>)")
     ap.add_argument("--resume", action="store_true", help="continue the sweep in --out, skipping finished runs")
-    ap.add_argument("--chunk", type=int, default=8,
-                    help="runs per Dask task, the unit of resume (default 8: Dask's cost per task is then paid once "
-                         "per 8 runs; 100 or more for 1e5+ runs)")
+    ap.add_argument("--chunk", type=int, default=None,
+                    help="runs per Dask task, the unit of resume (default: about 64 tasks of 8 to 250 runs, so "
+                         "Dask's cost per task, about a millisecond, is paid once per many runs; 1000 for 1e6 runs "
+                         "on many workers)")
     ap.add_argument("--per-process", action="store_true",
                     help="one fmu-master simulate process per run, CSV on a pipe (the reference path; default: "
                          "one fmu-master batch per worker, binary results)")
@@ -78,7 +79,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.workers is not None and a.workers < 1:
         ap.error("--workers must be >= 1")
-    if a.chunk < 1:
+    if a.chunk is not None and a.chunk < 1:
         ap.error("--chunk must be >= 1")
     try:
         spec = load(a.spec)
@@ -92,7 +93,7 @@ def main(argv=None) -> int:
     master = a.master or runner.default_master(ROOT)
     try:
         s = engine.run(spec, out, master=master, serial=a.serial, workers=a.workers, scheduler=a.scheduler,
-                       resume=a.resume, chunk=a.chunk, per_process=a.per_process, progress=not a.no_progress,
+                       resume=a.resume, chunk=a.chunk or "auto", per_process=a.per_process, progress=not a.no_progress,
                        log=lambda m: print(m, file=sys.stderr, flush=True), hook=_test_sigint_hook())
     except (StoreError, FileNotFoundError) as e:
         print(f"sweep: {e}", file=sys.stderr)

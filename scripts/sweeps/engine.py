@@ -118,7 +118,7 @@ def run(spec, out: Path, **kw) -> dict:
     """Execute every unfinished run of ``spec`` and assemble ``OUT/results.parquet``; returns
     the session's summary (also written to ``OUT/sweep.json``). Keywords: ``master`` (the
     fmu-master binary), ``serial``, ``workers``, ``scheduler``, ``client`` (where the runs
-    execute), ``resume``, ``chunk`` (runs per task), ``progress``, ``log``, ``per_process`` (one
+    execute), ``resume``, ``chunk`` (runs per task, or ``"auto"``: :func:`auto_chunk`), ``progress``, ``log``, ``per_process`` (one
     ``fmu-master simulate`` per run instead of the batch path: the reference), and ``hook``.
 
     ``hook(event, saved)``, for tests (tests/python/test_sweep.py, through scripts/sweep.py's
@@ -134,8 +134,8 @@ def run(spec, out: Path, **kw) -> dict:
 def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = False, workers: int | None = None,
          scheduler: str | None = None, client=None, resume: bool = False, chunk: int = 1,
          progress: bool = True, log=print, hook=None, per_process: bool = False) -> dict:
-    if chunk < 1:
-        raise ValueError("chunk must be >= 1")
+    if chunk != "auto" and chunk < 1:
+        raise ValueError("chunk must be >= 1 or 'auto'")
     if not Path(master).is_file():
         raise FileNotFoundError(f"fmu-master not found at {master}: cargo build --release -p fmu-master")
     store = Store(out, spec, resume)
@@ -143,6 +143,8 @@ def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = Fa
     done = store.finished()
     todo = [(i, p) for i, p in params.items() if i not in done]
     job = runner.Job.from_spec(spec, str(Path(master).resolve()), batch=not per_process)
+    if chunk == "auto":
+        chunk = auto_chunk(len(todo))
     tasks = list(_chunks(todo, chunk))
     mode = "serial" if serial else (f"scheduler {scheduler}" if scheduler else ("client" if client else f"LocalCluster"))
     log(f"sweep {spec.name}: {spec.n_runs} runs, {len(done)} already finished, {len(todo)} to run "
@@ -240,6 +242,14 @@ def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = Fa
     if interrupted:
         raise KeyboardInterrupt
     return summary
+
+
+def auto_chunk(n_todo: int) -> int:
+    """Runs per task when none is given (the CLI's default): about 64 tasks, 8 to 250 runs each.
+    A task costs the scheduler, the client and the worker about a millisecond, several runs of
+    the batch path; 64 tasks still balance over a few dozen workers, and a chunk is what an
+    interruption or a crashed batch master can cost."""
+    return max(8, min(250, -(-n_todo // 64)))
 
 
 def _total_threads(client) -> int:

@@ -532,3 +532,7 @@ def test_cases_and_filtered_series_are_the_same_on_both_paths(tmp_path, master):
     got, want = _files(outs["batch"][1]), _files(outs["per-process"][1])
     assert len(got) == 1 + 3      # results and the series of the three seed-1 runs
     assert got == want
+
+
+def test_the_default_chunk_gives_about_64_tasks_of_8_to_250_runs():
+    assert [engine.auto_chunk(n) for n in (1, 120, 512, 9000, 16000, 10**6)] == [8, 8, 8, 141, 250, 250]
