@@ -312,7 +312,7 @@ class BatchMaster:
                         n, = struct.unpack("<I", _exact(out, 4))
                         header.append(_exact(out, n).decode())
                     nrows, = struct.unpack("<Q", _exact(out, 8))
-                    data = np.frombuffer(_exact(out, 8 * nrows * ncols), dtype="<f8").reshape(nrows, ncols)
+                    data = np.frombuffer(_exact_writable(out, 8 * nrows * ncols), dtype="<f8").reshape(nrows, ncols)
                     row = _row(run_id)
                     row = ({**row, "status": "failed", "error": "the master's CSV has no rows"} if nrows == 0
                            else row_from_columns(job, row, params, header, data))
@@ -344,6 +344,19 @@ def _exact(f, n: int) -> bytes:
     if len(b) != n:
         raise EOFError
     return b
+
+
+def _exact_writable(f, n: int) -> bytearray:
+    """``n`` bytes in a writable buffer (a metric may work on its columns in place, as it may on
+    the per-process path's arrays)."""
+    buf = bytearray(n)
+    view, got = memoryview(buf), 0
+    while got < n:
+        k = f.readinto(view[got:])
+        if not k:
+            raise EOFError
+        got += k
+    return buf
 
 
 _MASTERS: dict[tuple[int, str], BatchMaster] = {}
