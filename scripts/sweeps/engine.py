@@ -9,6 +9,14 @@ receives one result per task, and the store refuses a run written twice, so noth
 or duplicated. This package is sent to the workers with ``Client.upload_file`` (a zip), so a
 remote cluster needs only the same Python packages, the ``fmu-master`` binary and the system
 files at the same paths (a shared file system).
+
+SIGINT (Ctrl-C) at any moment gives one of two outcomes, never a half-written file: a finished
+sweep (``results.parquet`` in place, exit 0), or an interrupted one (``KeyboardInterrupt``, the
+CLI's exit 130) with every finished run saved in ``parts/`` for ``--resume`` and no
+``results.parquet``. :class:`_Interrupts` holds a SIGINT that arrives while a finished task is
+being saved (its part file and the counts) or while ``results.parquet`` is renamed into place
+until that step is complete; once the results are in place the sweep is finished and a later
+SIGINT is dropped. Every file is written under a temporary name and renamed.
 """
 from __future__ import annotations
 
@@ -16,7 +24,9 @@ import contextlib
 import json
 import logging
 import os
+import signal
 import sys
+import threading
 import tempfile
 import time
 import zipfile
@@ -58,39 +68,118 @@ def dask_client(workers: int | None, scheduler: str | None):
         yield c
 
 
-def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | None = None,
-        scheduler: str | None = None, client=None, resume: bool = False, chunk: int = 1,
-        progress: bool = True, log=print) -> dict:
+class _Interrupts:
+    """SIGINT during :func:`run` (a no-op outside the main thread, which receives no signal, or
+    when SIGINT is not Python's default handler, e.g. ignored). Outside :meth:`held` a SIGINT
+    raises ``KeyboardInterrupt`` as the default handler does; inside, it is kept until the
+    block ends; after :meth:`finish` it is dropped (nothing is left to stop)."""
+
+    def __init__(self):
+        self.depth = 0
+        self.pending = False
+        self.finished = False
+        self.previous = None
+
+    def __enter__(self):
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            self.previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+        return False
+
+    def _handler(self, signum, frame):
+        if self.finished:
+            return
+        if self.depth:
+            self.pending = True
+            return
+        raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def held(self):
+        self.depth += 1
+        try:
+            yield
+        finally:
+            self.depth -= 1
+        if not self.depth and self.pending and not self.finished:
+            self.pending = False
+            raise KeyboardInterrupt
+
+    def finish(self):
+        self.finished = True
+
+
+def run(spec, out: Path, **kw) -> dict:
     """Execute every unfinished run of ``spec`` and assemble ``OUT/results.parquet``; returns
-    the session's summary (also written to ``OUT/sweep.json``)."""
-    if chunk < 1:
-        raise ValueError("chunk must be >= 1")
+    the session's summary (also written to ``OUT/sweep.json``). Keywords: ``master`` (the
+    fmu-master binary), ``serial``, ``workers``, ``scheduler``, ``client`` (where the runs
+    execute), ``resume``, ``chunk`` (runs per task, or ``"auto"``: :func:`auto_chunk`), ``progress``, ``log``, ``per_process`` (one
+    ``fmu-master simulate`` per run instead of the batch path: the reference), and ``hook``.
+
+    ``hook(event, saved)``, for tests (tests/python/test_sweep.py, through scripts/sweep.py's
+    ``SWEEP_TEST_SIGINT``), is called in this process at the moments a SIGINT is hardest to
+    handle: ``"saved"`` when a finished task's part file is written but not yet counted
+    (``saved`` = the runs saved in this session with it), ``"assembling"`` when
+    ``results.parquet`` is complete under its temporary name, ``"assembled"`` right after it
+    is renamed into place."""
+    with _Interrupts() as guard:
+        return _run(spec, out, guard=guard, **kw)
+
+
+def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = False, workers: int | None = None,
+         scheduler: str | None = None, client=None, resume: bool = False, chunk: int = 1,
+         progress: bool = True, log=print, hook=None, per_process: bool = False) -> dict:
+    if chunk != "auto" and chunk < 1:
+        raise ValueError("chunk must be >= 1 or 'auto'")
     if not Path(master).is_file():
         raise FileNotFoundError(f"fmu-master not found at {master}: cargo build --release -p fmu-master")
     store = Store(out, spec, resume)
     params = dict(spec.runs())
     done = store.finished()
     todo = [(i, p) for i, p in params.items() if i not in done]
-    job = runner.Job.from_spec(spec, str(Path(master).resolve()))
+    job = runner.Job.from_spec(spec, str(Path(master).resolve()), batch=not per_process)
+    if chunk == "auto":
+        chunk = auto_chunk(len(todo))
     tasks = list(_chunks(todo, chunk))
     mode = "serial" if serial else (f"scheduler {scheduler}" if scheduler else ("client" if client else f"LocalCluster"))
     log(f"sweep {spec.name}: {spec.n_runs} runs, {len(done)} already finished, {len(todo)} to run "
         f"({len(tasks)} tasks of <= {chunk}), {mode}")
     bar = tqdm(total=len(todo), unit="run", desc=spec.name, file=sys.stderr, disable=not progress, mininterval=0.5,
                smoothing=0.1)
-    stats = {"executed": 0, "failed": 0, "run_s": 0.0, "lost": 0}
+    stats = {"executed": 0, "failed": 0, "run_s": 0.0, "lost": 0, "retried": 0}
     n_workers = 1
+    hook = hook or (lambda event, saved: None)
 
     def save(rows):
-        store.write(rows)
-        stats["executed"] += len(rows)
-        stats["failed"] += sum(r["status"] != "ok" for r in rows)
-        stats["run_s"] += sum(r.get("wall_s", 0.0) for r in rows)
+        with guard.held():   # the part files and the counts agree wherever a SIGINT lands
+            store.write(rows)
+            hook("saved", stats["executed"] + len(rows))
+            stats["executed"] += len(rows)
+            stats["failed"] += sum(r["status"] != "ok" for r in rows)
+            stats["run_s"] += sum(r.get("wall_s", 0.0) for r in rows)
+            retried = [r["run"] for r in rows if r.get("retried")]
+            stats["retried"] += len(retried)
+        if retried:
+            log(f"runs {retried[0]}..{retried[-1]}: the batch master stopped ({rows[-1]['retried']}); "
+                f"{len(retried)} runs retried one per process")
         bar.update(len(rows))
+
+    def publish(rename):
+        hook("assembling", stats["executed"])
+        with guard.held():
+            rename()
+            guard.finish()   # results.parquet is in place: the sweep is finished
+        hook("assembled", stats["executed"])
 
     t0 = time.perf_counter()
     startup = 0.0
     interrupted = False
+    results = None
     try:
         if serial:
             for c in tasks:
@@ -122,6 +211,9 @@ def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | N
                 except BaseException:
                     client.cancel(futures)
                     raise
+        if not stats["lost"]:
+            bar.close()
+            results = store.assemble(params, publish=publish)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -129,24 +221,35 @@ def run(spec, out: Path, *, master: Path, serial: bool = False, workers: int | N
     wall = time.perf_counter() - t0
     summary = {"name": spec.name, "runs": spec.n_runs, "finished_before": len(done), "executed": stats["executed"],
                "failed": stats["failed"], "lost_tasks": stats["lost"], "mode": mode if not serial else "serial",
-               "workers": 1 if serial else n_workers, "chunk": chunk, "startup_s": startup, "wall_s": wall,
+               "workers": 1 if serial else n_workers, "chunk": chunk,
+               "path": "per-process" if per_process else "batch", "retried_per_process": stats["retried"],
+               "startup_s": startup, "wall_s": wall,
                "runs_per_s": stats["executed"] / wall if wall > 0 and stats["executed"] else None,
                "mean_run_s": stats["run_s"] / stats["executed"] if stats["executed"] else None,
                # worker-seconds per run beyond the run itself: scheduling, transfer, idle workers
                "engine_overhead_s_per_run": ((wall * (1 if serial else n_workers) - stats["run_s"]) / stats["executed"]
                                              if stats["executed"] else None),
                "interrupted": interrupted}
-    if interrupted or stats["lost"]:
+    if results is None:
         log(f"sweep {spec.name}: stopped with {len(done) + stats['executed']} of {spec.n_runs} runs saved in {out}: "
             f"run again with --resume to finish")
     else:
-        summary["results"] = str(store.assemble(params))
+        summary["results"] = str(results)
         log(f"sweep {spec.name}: {stats['executed']} runs in {wall:.1f} s ({summary['runs_per_s'] or 0:.1f} runs/s), "
             f"{stats['failed']} failed -> {summary['results']}")
-    (Path(out) / "sweep.json").write_text(json.dumps(summary, indent=1) + "\n")
+    with guard.held():   # a second SIGINT is raised once sweep.json is complete
+        store.write_summary(json.dumps(summary, indent=1) + "\n")
     if interrupted:
         raise KeyboardInterrupt
     return summary
+
+
+def auto_chunk(n_todo: int) -> int:
+    """Runs per task when none is given (the CLI's default): about 64 tasks, 8 to 250 runs each.
+    A task costs the scheduler, the client and the worker about a millisecond, several runs of
+    the batch path; 64 tasks still balance over a few dozen workers, and a chunk is what an
+    interruption or a crashed batch master can cost."""
+    return max(8, min(250, -(-n_todo // 64)))
 
 
 def _total_threads(client) -> int:
@@ -155,11 +258,6 @@ def _total_threads(client) -> int:
 
 
 def _timed_chunk(job, runs):
-    """:func:`runner.execute_chunk` with each run's wall time (for the engine's overhead)."""
-    rows = []
-    for i, p in runs:
-        t = time.perf_counter()
-        row = runner.execute(job, i, p)
-        row["wall_s"] = time.perf_counter() - t
-        rows.append(row)
-    return rows
+    """:func:`runner.execute_chunk`: the rows with each run's wall time (for the engine's
+    overhead)."""
+    return runner.execute_chunk(job, runs)
