@@ -112,7 +112,14 @@ fn check_layout(name: &str) {
     }
     assert!(has_md, "{name}: no modelDescription.xml at the archive root; entries: {:?}", ex.entries);
     assert!(has_so, "{name}: no {so_entry}; entries: {:?}", ex.entries);
-    assert!(has_dll, "{name}: no {dll_entry}; entries: {:?}", ex.entries);
+    // A host-only build (./scripts/build) holds linux64 only, a release build (./scripts/build
+    // --all-platforms, dist/release/) win64 too; documentation/build.txt says which, and the
+    // archive must hold exactly what it says (tests/python/test_binaries.py checks both builds).
+    let note = std::fs::read_to_string(ex.dir.path().join("documentation").join("build.txt"))
+        .unwrap_or_else(|e| panic!("{name}: no documentation/build.txt: {e}"));
+    let release = note.contains("Release build (./scripts/build --all-platforms)");
+    assert!(release || note.contains("Host-only build (./scripts/build)"), "{name}: build.txt names no build:\n{note}");
+    assert_eq!(has_dll, release, "{name}: {dll_entry} present: {has_dll}, but build.txt says a {} build", if release { "release" } else { "host-only" });
     let mut uniq = ex.entries.clone();
     uniq.sort();
     uniq.dedup();
