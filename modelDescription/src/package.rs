@@ -180,7 +180,7 @@ pub fn fmi3_platform(fmi2_folder: &str) -> Option<&'static str> {
 }
 
 /// The platform tuples the FMI 3.0 packager accepts for `--binary` besides the native one.
-pub const FMI3_PLATFORMS: &[&str] = &["x86_64-linux", "x86_64-windows", "aarch64-linux"];
+pub const FMI3_PLATFORMS: &[&str] = &["x86_64-linux", "x86_64-windows", "aarch64-linux", "x86_64-darwin", "aarch64-darwin"];
 
 /// [`fmu_entries_with`] for `edition`.
 pub fn fmu_entries_edition<M>(
@@ -234,8 +234,9 @@ pub fn fmu_entries_edition<M>(
 
 /// Checks that `library` is a shared library of `platform` (a folder name of
 /// [`platform_folder`]): for `linux64` a 64-bit little-endian x86-64 ELF shared object, for
-/// `linux32` a 32-bit x86 ELF, for `win64`/`win32` a PE DLL for x86-64/x86, for `darwin64` a
-/// 64-bit Mach-O. It only reads the headers; it is a guard against packaging the wrong file.
+/// `linux32` a 32-bit x86 ELF, for `win64`/`win32` a PE DLL for x86-64/x86, for
+/// `x86_64-darwin`/`aarch64-darwin` a Mach-O dylib of that CPU, for `darwin64` such a dylib or
+/// the universal file of both. It only reads the headers; it is a guard against packaging the wrong file.
 pub fn check_library(library: &[u8], platform: &str) -> Result<(), DescriptionError> {
     let bad = |reason: String| DescriptionError::InvalidArchivePath {
         path: format!("binaries/{platform}/"),
@@ -249,7 +250,13 @@ pub fn check_library(library: &[u8], platform: &str) -> Result<(), DescriptionEr
         "x86-linux" => "linux32",
         "x86_64-windows" => "win64",
         "x86-windows" => "win32",
-        "x86_64-darwin" => "darwin64",
+        // macOS (docs/platforms.md): the FMI 3.0 tuples a thin Mach-O dylib of their CPU
+        // (cputype x86_64 0x01000007, arm64 0x0100000c), FMI 2.0's darwin64 also a universal file
+        "x86_64-darwin" | "aarch64-darwin" => {
+            let cpu = if platform == "x86_64-darwin" { 0x0100_0007 } else { 0x0100_000c };
+            return check_macho(library, &[cpu]).map_err(bad);
+        }
+        "darwin64" => return check_macho(library, &[0x0100_0007, 0x0100_000c]).map_err(bad),
         "aarch64-linux" => {
             if library.len() < 20 || &library[..4] != b"\x7fELF" {
                 return Err(bad("the library is not an ELF file".to_string()));
@@ -308,14 +315,48 @@ pub fn check_library(library: &[u8], platform: &str) -> Result<(), DescriptionEr
             }
             Ok(())
         }
-        "darwin64" => {
-            if library.len() < 4 || library[..4] != [0xcf, 0xfa, 0xed, 0xfe] {
-                return Err(bad("the library is not a 64-bit Mach-O file".to_string()));
-            }
-            Ok(())
-        }
         other => Err(bad(format!("unknown platform {other:?}"))),
     }
+}
+
+/// A 64-bit little-endian Mach-O dylib (MH_DYLIB) of one of the CPU types `cpus`, or a
+/// universal (fat) file whose every slice is one, each CPU type at most once.
+fn check_macho(library: &[u8], cpus: &[u32]) -> Result<(), String> {
+    let be = |i: usize| library.get(i..i + 4).map(|b| u32::from_be_bytes([b[0], b[1], b[2], b[3]]));
+    let thin = |b: &[u8]| -> Result<u32, String> {
+        let le = |i: usize| b.get(i..i + 4).map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]));
+        if le(0) != Some(0xfeed_facf) {
+            return Err("the library is not a 64-bit little-endian Mach-O file".to_string());
+        }
+        let (cpu, filetype) = (le(4).unwrap_or(0), le(12).unwrap_or(0));
+        if !cpus.contains(&cpu) {
+            return Err(format!("Mach-O cputype {cpu:#x} is not one of {cpus:#x?}"));
+        }
+        if filetype != 6 {
+            return Err(format!("Mach-O filetype {filetype} is not a dylib (MH_DYLIB, 6)"));
+        }
+        Ok(cpu)
+    };
+    if be(0) == Some(0xcafe_babe) && cpus.len() > 1 {
+        let n = be(4).unwrap_or(0) as usize;
+        if n == 0 || n > cpus.len() {
+            return Err(format!("universal file with {n} slices"));
+        }
+        let mut seen = Vec::new();
+        for i in 0..n {
+            let (off, size) = match (be(8 + 20 * i + 8), be(8 + 20 * i + 12)) {
+                (Some(o), Some(s)) if (o as usize).saturating_add(s as usize) <= library.len() => (o as usize, s as usize),
+                _ => return Err(format!("universal file: slice {i} lies outside the file")),
+            };
+            let cpu = thin(&library[off..off + size])?;
+            if seen.contains(&cpu) {
+                return Err(format!("universal file: two slices of cputype {cpu:#x}"));
+            }
+            seen.push(cpu);
+        }
+        return Ok(());
+    }
+    thin(library).map(|_| ())
 }
 
 /// A reproducible zip archive of `entries`, in the given order.
@@ -622,5 +663,49 @@ pub fn package_main_with<M>(
             eprintln!("error: packaging {}: {err}", info.model_identifier);
             std::process::exit(1);
         }
+    }
+}
+
+#[cfg(test)]
+mod macho_tests {
+    use super::check_library;
+
+    fn dylib(cpu: u32, filetype: u32) -> Vec<u8> {
+        let mut b = vec![0u8; 64];
+        b[..4].copy_from_slice(&0xfeed_facfu32.to_le_bytes());
+        b[4..8].copy_from_slice(&cpu.to_le_bytes());
+        b[12..16].copy_from_slice(&filetype.to_le_bytes());
+        b
+    }
+
+    fn fat(slices: &[Vec<u8>]) -> Vec<u8> {
+        let mut b = vec![0u8; 4096];
+        b[..4].copy_from_slice(&0xcafe_babeu32.to_be_bytes());
+        b[4..8].copy_from_slice(&(slices.len() as u32).to_be_bytes());
+        for (i, s) in slices.iter().enumerate() {
+            let at = 8 + 20 * i;
+            let cpu: Vec<u8> = s[4..8].iter().rev().copied().collect();
+            b[at..at + 4].copy_from_slice(&cpu);
+            let off = b.len() as u32;
+            b[at + 8..at + 12].copy_from_slice(&off.to_be_bytes());
+            b[at + 12..at + 16].copy_from_slice(&(s.len() as u32).to_be_bytes());
+            b.extend_from_slice(s);
+        }
+        b
+    }
+
+    #[test]
+    fn macos_platforms_take_only_their_mach_o_files() {
+        let (x86, arm) = (dylib(0x0100_0007, 6), dylib(0x0100_000c, 6));
+        assert!(check_library(&x86, "x86_64-darwin").is_ok());
+        assert!(check_library(&arm, "aarch64-darwin").is_ok());
+        assert!(check_library(&arm, "x86_64-darwin").is_err());
+        assert!(check_library(&x86, "aarch64-darwin").is_err());
+        assert!(check_library(&dylib(0x0100_000c, 2), "aarch64-darwin").is_err(), "an executable is no dylib");
+        assert!(check_library(&fat(&[x86.clone(), arm.clone()]), "darwin64").is_ok());
+        assert!(check_library(&x86, "darwin64").is_ok());
+        assert!(check_library(&fat(&[x86.clone(), arm.clone()]), "aarch64-darwin").is_err(), "FMI 3.0 tuples are thin");
+        assert!(check_library(&fat(&[arm.clone(), arm]), "darwin64").is_err(), "one slice per CPU");
+        assert!(check_library(b"\x7fELF\x02\x01", "darwin64").is_err());
     }
 }
