@@ -137,14 +137,15 @@ def test_undefined_symbols_are_c_runtime_or_weak(shipped):
     assert not bad, f"{name}: undefined symbols not from the C runtime: {bad}"
 
 
-SHIPPED_PLATFORMS = {"linux64", "win64"}
+#: darwin64: the universal macOS dylib (issue 24, tests/python/test_macos.py)
+SHIPPED_PLATFORMS = {"linux64", "win64", "darwin64"}
 
 
-def test_archive_claims_only_linux64_and_win64(shipped):
+def test_archive_claims_only_linux64_win64_and_darwin64(shipped):
     name, ident, entries, so = shipped
     binaries = sorted(e for e in entries if e.startswith("binaries/") and not e.endswith("/"))
-    assert binaries == [f"binaries/linux64/{ident}.so", f"binaries/win64/{ident}.dll"], \
-        f"{name}: {binaries}"
+    assert binaries == [f"binaries/darwin64/{ident}.dylib", f"binaries/linux64/{ident}.so",
+                        f"binaries/win64/{ident}.dll"], f"{name}: {binaries}"
     folders = {e.split("/")[1] for e in entries if e.startswith("binaries/") and e.count("/") >= 2}
     assert folders == SHIPPED_PLATFORMS, f"{name}: platform folders {folders}"
     for other in PLATFORM_FOLDERS:

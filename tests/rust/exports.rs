@@ -104,6 +104,8 @@ fn check_layout(name: &str) {
             s if s == so_entry => has_so = true,
             s if s == dll_entry => has_dll = true,
             "binaries/" | "binaries/linux64/" | "binaries/win64/" => {}
+            // macOS (issue 24: the universal dylib of a release build; tests/python/test_macos.py)
+            s if s == format!("binaries/darwin64/{id}.dylib") || s == "binaries/darwin64/" => {}
             s if s.starts_with("documentation/") => {}
             // FMI 2.0: the icon tools show is model.png at the archive root.
             "model.png" => {}
