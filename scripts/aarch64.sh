@@ -43,24 +43,28 @@ aarch64_bin_dir() {
     printf '%s\n' "$dir"
 }
 
-aarch64_cargo() {
-    local bin zigbuild
+aarch64_cargo() { zig_cargo_in "$(aarch64_target_dir)" "$@"; }
+
+# zig_cargo_in DIR SUBCOMMAND ARGS...: cargo-zigbuild SUBCOMMAND with Debian's cargo and rustc
+# and target directory DIR (also used by scripts/macos.sh, which adds its own environment).
+zig_cargo_in() {
+    local dir="$1" sub="$2" bin zigbuild
+    shift 2
     zigbuild="$VENV_DIR/bin/cargo-zigbuild"
     [ -x "$zigbuild" ] || die "cargo-zigbuild not found at $zigbuild: run ./scripts/setup"
     bin="$(aarch64_bin_dir)" || exit 1
     # Run from the target directory, with --manifest-path: cargo-zigbuild hands bindgen (fmi-sys)
     # the include directories `zig cc` reports, and zig reports them relative to the working
     # directory when they lie under it (.venv/...); build scripts run elsewhere, so from the
-    # repository root bindgen would not find <stddef.h> for the target.
-    local dir
-    dir="$(aarch64_target_dir)"
+    # repository root bindgen would not find <stddef.h> for the target. --manifest-path comes
+    # right after SUBCOMMAND, so that ARGS may end with `-- RUSTC_ARGS` (cargo rustc).
     mkdir -p "$dir"
     (cd "$dir" && exec env -u RUSTUP_TOOLCHAIN -u RUSTUP_HOME_OVERRIDE \
         PATH="$bin:$PATH" CARGO="$bin/cargo" \
         RUSTC="$bin/rustc" RUSTDOC="$bin/rustdoc" RUSTC_BOOTSTRAP=1 \
-        CARGO_TARGET_DIR="$(aarch64_target_dir)" \
+        CARGO_TARGET_DIR="$dir" \
         CARGO_ZIGBUILD_PYTHON_PATH="$VENV_PY" \
-        "$zigbuild" "$@" --manifest-path "$REPO_ROOT/Cargo.toml")
+        "$zigbuild" "$sub" --manifest-path "$REPO_ROOT/Cargo.toml" "$@")
 }
 
 aarch64_versions() {

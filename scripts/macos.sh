@@ -4,11 +4,11 @@
 # Debian's cargo and rustc, aarch64_bin_dir puts them first on PATH); do not execute it.
 # docs/platforms.md ("macOS") explains every choice and what was and was not checked.
 #
-#   macos_cargo TRIPLE SUBCOMMAND ARGS...  cargo-zigbuild (.venv, the pinned zig) driving Debian's cargo
-#                          and rustc (cargo-web, rustc-web: Rust 1.96) with the standard
-#                          library's source (rust-web-src), built with -Zbuild-std as for
-#                          win64 and aarch64-linux, for TRIPLE with its deployment target
-#                          (MACOS_MINOS). Target dir: $TARGET/macos.
+#   macos_cargo TRIPLE SUBCOMMAND ARGS...  zig_cargo_in (scripts/aarch64.sh: cargo-zigbuild with
+#                          the pinned zig, Debian's cargo and rustc 1.96, std built from
+#                          rust-web-src with -Zbuild-std as for win64 and aarch64-linux) for
+#                          TRIPLE with its deployment target and the flags below.
+#                          Target dir: $TARGET/macos.
 #   macos_build OUT        the dylib of every FMU of fmus.txt for both Macs, one `cargo rustc`
 #                          per FMU and architecture (std and the dependencies are built once per
 #                          architecture; the per-FMU call only adds that FMU's install name),
@@ -65,24 +65,11 @@ macos_lipo() {
 }
 
 macos_cargo() {
-    local triple="$1" sub="$2" zigbuild bin dir home
+    local triple="$1" sub="$2" home="${CARGO_HOME:-$HOME/.cargo}"
     shift 2
-    zigbuild="$VENV_DIR/bin/cargo-zigbuild"
-    [ -x "$zigbuild" ] || die "cargo-zigbuild not found at $zigbuild: run ./scripts/setup"
-    bin="$(aarch64_bin_dir)" || exit 1
-    dir="$(macos_target_dir)"
-    home="${CARGO_HOME:-$HOME/.cargo}"
-    mkdir -p "$dir"
-    # run from the target directory, as aarch64_cargo does (bindgen's include paths)
-    (cd "$dir" && exec env -u RUSTUP_TOOLCHAIN -u RUSTUP_HOME_OVERRIDE \
-        PATH="$bin:$PATH" CARGO="$bin/cargo" \
-        RUSTC="$bin/rustc" RUSTDOC="$bin/rustdoc" RUSTC_BOOTSTRAP=1 \
-        CARGO_TARGET_DIR="$dir" \
-        CARGO_ZIGBUILD_PYTHON_PATH="$VENV_PY" \
-        CARGO_PROFILE_RELEASE_STRIP=false \
-        MACOSX_DEPLOYMENT_TARGET="$(macos_minos "$triple")" \
+    CARGO_PROFILE_RELEASE_STRIP=false MACOSX_DEPLOYMENT_TARGET="$(macos_minos "$triple")" \
         RUSTFLAGS="-Zdefault-visibility=hidden --remap-path-prefix=$home/registry/src=/cargo/registry/src --remap-path-prefix=/usr/lib/rustlib/src/rust=/rustc/src --remap-path-prefix=$REPO_ROOT=/build" \
-        "$zigbuild" "$sub" --target "$triple" --manifest-path "$REPO_ROOT/Cargo.toml" "$@")
+        zig_cargo_in "$(macos_target_dir)" "$sub" --target "$triple" "$@"
 }
 
 macos_versions() {

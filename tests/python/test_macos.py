@@ -53,8 +53,8 @@ import pytest
 import cosim
 import wine
 from conftest import ROOT
+from test_win64 import listed_functions
 
-FUNCTIONS_FILE = ROOT / "tests" / "fmi-functions.txt"
 #: every shipped FMU (fmus.txt, the one list)
 FMUS = {f.model: f.path for f in cosim.FMUS}
 BUILD = wine.target_dir() / "fmu-build"
@@ -241,16 +241,6 @@ def _need(path: Path) -> Path:
     if not path.is_file():
         pytest.fail(f"{path} is missing: run ./scripts/build (scripts/macos.sh)", pytrace=False)
     return path
-
-
-def listed_functions() -> set[str]:
-    names = set()
-    for line in FUNCTIONS_FILE.read_text().splitlines():
-        line = line.strip()
-        if line and not line.startswith("#"):
-            names.add(line.split()[1])
-    assert len(names) >= 34, f"{FUNCTIONS_FILE}: only {len(names)} functions"
-    return names
 
 
 def llvm_tool(name: str) -> str:
