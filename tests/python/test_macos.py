@@ -186,9 +186,10 @@ class MachO:
             if term:
                 names.add(prefix)
             at += term
-            for _ in range(trie[at]):
-                edge_end = trie.index(b"\0", at + 1)
-                edge = trie[at + 1:edge_end].decode()
+            children, at = trie[at], at + 1
+            for _ in range(children):
+                edge_end = trie.index(b"\0", at)
+                edge = trie[at:edge_end].decode()
                 child, at = uleb(edge_end + 1)
                 stack.append((child, prefix + edge))
         return names
