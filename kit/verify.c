@@ -18,7 +18,10 @@
  * digit by digit from the IEEE-754 bits (no printf %a, whose format differs between C
  * libraries). docs/platforms.md ("macOS") says what a match means.
  */
-#define _XOPEN_SOURCE 700
+#define _XOPEN_SOURCE 700 /* mkdtemp, realpath, dlopen (POSIX.1-2008) */
+#ifdef __APPLE__
+#define _DARWIN_C_SOURCE /* macOS: declare them whatever the compiler's default standard */
+#endif
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>

@@ -76,7 +76,7 @@ macos_versions() {
     local rustc
     rustc="$(win64_tool rustc-web rustc)" && "$rustc" --version
     printf 'zig %s\n' "$("$VENV_PY" -m ziglang version)"
-    "$(macos_lipo)" --version | grep -o 'LLVM version [0-9.]*' | head -n1
+    printf 'llvm-lipo (LLVM %s)\n' "$("$(macos_lipo)" --version | grep -o 'LLVM version [0-9.]*' | head -n1 | cut -d' ' -f3)"
 }
 
 macos_build() {

@@ -35,7 +35,8 @@ export list is read a second time by Debian's ``llvm-objdump --macho --exports-t
 
 The verification kit (``kit/verify.c``, the program a Mac user compiles with ``cc``) is itself
 run here: compiled with gcc and run on every linux64 FMU, compiled with MinGW-w64 and run on
-every win64 FMU under Wine; both print ``kit/expected/<id>.txt`` byte for byte.
+every win64 FMU under Wine; both print ``kit/expected/<id>.txt`` byte for byte. It also
+compiles warning-free against macOS's headers (zig's copy) for both Macs.
 """
 
 from __future__ import annotations
@@ -429,6 +430,23 @@ def test_kit_detects_a_difference(kit_linux, tmp_path):
     r = subprocess.run([str(kit_linux), str(FMUS[model]), str(KIT_EXPECTED / f"{model}.txt")],
                        capture_output=True, text=True, timeout=KIT_TIMEOUT)
     assert r.returncode == 0 and "MATCH" in r.stderr, (r.returncode, r.stderr[-500:])
+
+
+@pytest.mark.parametrize("platform", sorted(ARCHES))
+def test_kit_compiles_for_macos(platform, tmp_path):
+    """kit/verify.c compiles warning-free against macOS's C headers (zig's copy of them, for
+    the same deployment targets as the dylibs) into a Mach-O executable of the right CPU that
+    loads only libSystem: what `cc kit/verify.c -o verify` does on the Mac, short of running."""
+    cpu, name, minos = ARCHES[platform]
+    exe = tmp_path / "verify"
+    target = f"{platform.split('-')[0]}-macos.{minos[0]}.{minos[1]}"
+    r = subprocess.run([str(ROOT / ".venv" / "bin" / "python"), "-m", "ziglang", "cc", "-target", target,
+                        "-Wall", "-Wextra", "-Werror", "-O2", str(KIT_SRC), "-o", str(exe)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, f"zig cc -target {target} kit/verify.c failed:\n{r.stderr}"
+    m = MachO(exe.read_bytes(), f"verify ({name})")
+    assert m.cputype == cpu and m.filetype == 2, f"{name}: cputype {m.cputype:#x}, filetype {m.filetype}"
+    assert m.dependents() == [("LC_LOAD_DYLIB", LIBSYSTEM)], m.dependents()
 
 
 @pytest.fixture(scope="module")
