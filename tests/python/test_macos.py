@@ -1,14 +1,18 @@
-"""The macOS binaries, built here by ``scripts/build`` (``scripts/macos.sh``: Debian's Rust with
+"""The macOS binaries, built here by ``scripts/build --all-platforms`` (``scripts/macos.sh``: Debian's Rust with
 ``-Zbuild-std``, linked by zig) and checked statically: nothing here can run a Mach-O file.
 docs/platforms.md ("macOS") says what was and was not checked, and how a Mac user checks the
 rest with the verification kit (``kit/verify.c``).
 
 Layout (``$TARGET/fmu-build/<platform>/<id>.dylib``, packaged byte for byte):
 
-* FMI 3.0 editions (``dist/fmi3/``): ``binaries/aarch64-darwin/`` (arm64) and
+* FMI 3.0 release editions (``dist/release/fmi3/``): ``binaries/aarch64-darwin/`` (arm64) and
   ``binaries/x86_64-darwin/`` (x86-64);
-* FMI 2.0 editions (``dist/``): ``binaries/darwin64/``, the universal (fat) file holding those
-  two files unchanged as its slices.
+* FMI 2.0 release editions (``dist/release/``): ``binaries/darwin64/``, the universal (fat) file
+  holding those two files unchanged as its slices.
+
+macOS is built only by the release build (``./scripts/build --all-platforms``, which
+``./scripts/test`` runs); every test here reads its files and fails (never skips) when they are
+missing. The host-only FMUs of ``dist/`` hold no macOS folder (``test_binaries.py``).
 
 Every check reads the files with the Mach-O parser below (no Apple tool exists here), and the
 export list is read a second time by Debian's ``llvm-objdump --macho --exports-trie``
@@ -56,8 +60,10 @@ import wine
 from conftest import ROOT
 from test_win64 import listed_functions
 
-#: every shipped FMU (fmus.txt, the one list)
-FMUS = {f.model: f.path for f in cosim.FMUS}
+#: every shipped FMU (fmus.txt, the one list): its release FMU (./scripts/build --all-platforms,
+#: dist/release/): macOS is a release platform, never in the host-only FMUs of dist/
+FMUS = {f.model: f.release_path for f in cosim.FMUS}
+FMUS3 = {f.model: f.release_fmi3_path for f in cosim.FMUS}
 BUILD = wine.target_dir() / "fmu-build"
 #: FMI 3.0 platform tuple -> (Mach-O cputype, name, highest allowed minimum macOS)
 ARCHES = {
@@ -241,7 +247,7 @@ class MachO:
 
 def _need(path: Path) -> Path:
     if not path.is_file():
-        pytest.fail(f"{path} is missing: run ./scripts/build (scripts/macos.sh)", pytrace=False)
+        pytest.fail(f"{path} is missing: run ./scripts/build --all-platforms (scripts/macos.sh)", pytrace=False)
     return path
 
 
@@ -268,14 +274,15 @@ def test_one_library_per_fmu_and_platform():
         d = BUILD / platform
         built = sorted(p.stem for p in d.glob("*.dylib")) if d.is_dir() else []
         assert built == sorted(FMUS), \
-            f"{d} holds {built}, fmus.txt lists {sorted(FMUS)}: run ./scripts/build"
+            f"{d} holds {built}, fmus.txt lists {sorted(FMUS)}: run ./scripts/build --all-platforms"
 
 
 @pytest.mark.parametrize("model", sorted(FMUS))
 def test_editions_ship_these_bytes(model):
-    """dist/<m>.fmu holds the universal file as binaries/darwin64/<m>.dylib, dist/fmi3/<m>.fmu
-    the two thin files, byte for byte as built; both editions' build notes name them."""
-    fmu2, fmu3 = _need(FMUS[model]), _need(FMUS[model].parent / "fmi3" / FMUS[model].name)
+    """dist/release/<m>.fmu holds the universal file as binaries/darwin64/<m>.dylib,
+    dist/release/fmi3/<m>.fmu the two thin files, byte for byte as built; both editions' build
+    notes name them and say they were not run on a Mac."""
+    fmu2, fmu3 = _need(FMUS[model]), _need(FMUS3[model])
     with zipfile.ZipFile(fmu2) as z:
         assert z.read(f"binaries/{FMI2_PLATFORM}/{model}.dylib") == \
             _need(BUILD / FMI2_PLATFORM / f"{model}.dylib").read_bytes()

@@ -1,9 +1,11 @@
 //! The packaged archives: layout, and the dynamic symbols of the shared libraries inside.
 //!
-//! * the archive holds exactly `modelDescription.xml`, `binaries/linux64/<modelIdentifier>.so`,
-//!   `binaries/win64/<modelIdentifier>.dll` (its import and export tables and runs under Wine:
-//!   tests/python/test_win64.py) and optionally `documentation/...` (directory entries of those
-//!   allowed);
+//! * the host-only archive (`dist/`) holds exactly `modelDescription.xml`,
+//!   `binaries/linux64/<modelIdentifier>.so` and optionally `model.png`, `documentation/...`;
+//!   the release archive (`dist/release/`) also `binaries/win64/<modelIdentifier>.dll` (its
+//!   import and export tables and runs under Wine: tests/python/test_win64.py) and
+//!   `binaries/darwin64/<modelIdentifier>.dylib` (macOS, tests/python/test_macos.py), and fails
+//!   when either is missing (directory entries of those allowed);
 //! * `<modelIdentifier>` is the one of `<CoSimulation>` and of `<ModelExchange>` in the XML
 //!   (both interfaces, one library), `fmiVersion="2.0"`;
 //! * `nm -D --defined-only` lists every FMI 2.0 function of both interfaces (the groups
@@ -85,8 +87,19 @@ fn every_fmu_exports_exactly_the_fmi2_and_fmi3_functions() {
     }
 }
 
-fn check_layout(name: &str) {
-    let ex = extract(&fmu(name));
+/// The release FMU `dist/release/<name>.fmu` (`./scripts/build --all-platforms`, which
+/// `./scripts/test` runs): a missing one fails, it is never skipped or built here.
+fn release_fmu(name: &str) -> std::path::PathBuf {
+    let path = integration_tests::dist_dir().join("release").join(format!("{name}.fmu"));
+    assert!(path.is_file(), "{} is missing: run ./scripts/build --all-platforms", path.display());
+    path
+}
+
+/// `archive`: `dist/<name>.fmu` (host-only: `binaries/linux64` only) or `dist/release/<name>.fmu`
+/// (release: `linux64`, `win64` and the universal macOS `darwin64`, issue 24,
+/// tests/python/test_macos.py). Every platform folder of the build is required, any other refused.
+fn check_layout(name: &str, archive: &std::path::Path, release: bool) {
+    let ex = extract(archive);
     let md = &ex.model_description;
     assert_eq!(xml_attr(md, "fmiModelDescription", "fmiVersion").as_deref(), Some("2.0"), "{name}: fmiVersion");
     let id = xml_attr(md, "CoSimulation", "modelIdentifier").unwrap_or_else(|| panic!("{name}: no <CoSimulation modelIdentifier>"));
@@ -94,27 +107,30 @@ fn check_layout(name: &str) {
     let me_id = xml_attr(md, "ModelExchange", "modelIdentifier").unwrap_or_else(|| panic!("{name}: no <ModelExchange modelIdentifier>"));
     assert_eq!(me_id, id, "{name}: <ModelExchange> and <CoSimulation> name different libraries");
     let so_entry = format!("binaries/linux64/{id}.so");
-    let dll_entry = format!("binaries/win64/{id}.dll");
+    let mut binaries = vec![so_entry.clone()];
+    if release {
+        binaries.push(format!("binaries/win64/{id}.dll"));
+        binaries.push(format!("binaries/darwin64/{id}.dylib"));
+    }
+    let folders: Vec<String> = binaries.iter().map(|b| format!("{}/", b.rsplit_once('/').unwrap().0)).collect();
+    let mut found = vec![false; binaries.len()];
     let mut has_md = false;
-    let mut has_so = false;
-    let mut has_dll = false;
     for e in &ex.entries {
         match e.as_str() {
             "modelDescription.xml" => has_md = true,
-            s if s == so_entry => has_so = true,
-            s if s == dll_entry => has_dll = true,
-            "binaries/" | "binaries/linux64/" | "binaries/win64/" => {}
-            // macOS (issue 24: the universal dylib of a release build; tests/python/test_macos.py)
-            s if s == format!("binaries/darwin64/{id}.dylib") || s == "binaries/darwin64/" => {}
+            "binaries/" => {}
+            s if folders.iter().any(|f| f == s) => {}
+            s if binaries.iter().any(|b| b == s) => found[binaries.iter().position(|b| b == s).unwrap()] = true,
             s if s.starts_with("documentation/") => {}
             // FMI 2.0: the icon tools show is model.png at the archive root.
             "model.png" => {}
-            other => panic!("{name}: unexpected archive entry `{other}` (layout: modelDescription.xml, model.png, {so_entry}, {dll_entry}, documentation/)"),
+            other => panic!("{}: unexpected archive entry `{other}` (layout: modelDescription.xml, model.png, {binaries:?}, documentation/)", archive.display()),
         }
     }
     assert!(has_md, "{name}: no modelDescription.xml at the archive root; entries: {:?}", ex.entries);
-    assert!(has_so, "{name}: no {so_entry}; entries: {:?}", ex.entries);
-    assert!(has_dll, "{name}: no {dll_entry}; entries: {:?}", ex.entries);
+    for (b, f) in binaries.iter().zip(&found) {
+        assert!(f, "{}: no {b}; entries: {:?}", archive.display(), ex.entries);
+    }
     let mut uniq = ex.entries.clone();
     uniq.sort();
     uniq.dedup();
@@ -127,10 +143,19 @@ fn check_layout(name: &str) {
     assert_eq!(u16::from_le_bytes([bytes[18], bytes[19]]), 62, "{name}: {so_entry} is not x86-64");
 }
 
+/// The host-only FMUs of `./scripts/build`: linux64 only.
 #[test]
 fn every_fmu_archive_layout() {
     for name in fmu_names() {
-        check_layout(name);
+        check_layout(name, &fmu(name), false);
+    }
+}
+
+/// The release FMUs of `./scripts/build --all-platforms`: linux64, win64 and darwin64.
+#[test]
+fn every_release_fmu_archive_layout() {
+    for name in fmu_names() {
+        check_layout(name, &release_fmu(name), true);
     }
 }
 
