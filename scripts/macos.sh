@@ -9,9 +9,9 @@
 #                          rust-web-src with -Zbuild-std as for win64 and aarch64-linux) for
 #                          TRIPLE with its deployment target and the flags below.
 #                          Target dir: $TARGET/macos.
-#   macos_build OUT        the dylib of every FMU of fmus.txt for both Macs, one `cargo rustc`
-#                          per FMU and architecture (std and the dependencies are built once per
-#                          architecture; the per-FMU call only adds that FMU's install name),
+#   macos_build OUT        the dylib of every FMU of fmus.txt for both Macs, one cargo
+#                          invocation per architecture (each FMU's install name is that crate's
+#                          profile rustflags, -Zprofile-rustflags),
 #                          copied to OUT/aarch64-darwin/<id>.dylib and OUT/x86_64-darwin/<id>.dylib,
 #                          and OUT/darwin64/<id>.dylib: the universal (fat) file of the two
 #                          (llvm-lipo), for FMI 2.0.
@@ -23,9 +23,12 @@
 #     list of the FMI functions never reaches it. -Zdefault-visibility=hidden (std is rebuilt
 #     with the same flags) gives every Rust symbol hidden visibility except the C-level
 #     exports (#[no_mangle] extern "C": the fmi2*/fmi3* functions and two of std's, below).
-#   * -install_name @rpath/<id>.dylib (zig's default is the absolute output path);
-#   * -dead_strip_dylibs: std names libiconv, whose LC_LOAD_DYLIB zig would keep although
-#     nothing is used from it; the dylibs then load only /usr/lib/libSystem.B.dylib;
+#   * -install_name @rpath/<id>.dylib (zig's default is the absolute output path) and
+#     -dead_strip_dylibs (std names libiconv, whose LC_LOAD_DYLIB zig would keep although
+#     nothing is used from it; the dylibs then load only /usr/lib/libSystem.B.dylib): each FMU
+#     crate's rustflags in the release profile (--config profile.release.package.<crate>.rustflags,
+#     -Zprofile-rustflags; the macOS build only, the manifests do not change), so one
+#     invocation links every FMU with its own install name;
 #   * MACOSX_DEPLOYMENT_TARGET (MACOS_MINOS): rustc and zig write it as LC_BUILD_VERSION minos;
 #     without it zig writes its own default, 13.0;
 #   * --remap-path-prefix for the registry, the standard library's source and the repository,
@@ -80,19 +83,26 @@ macos_versions() {
 }
 
 macos_build() {
-    local out="$1" lipo t row platform triple minos model crate lib thin=()
+    local out="$1" lipo t row platform triple minos model crate lib thin=() crates=()
     shift
+    # per FMU crate: its install name (and -dead_strip_dylibs) as the crate's own rustflags in the
+    # release profile (-Zprofile-rustflags), so ONE cargo invocation per architecture links every
+    # FMU with its own install name; nothing in the manifests changes, so no other platform's
+    # build is touched
+    while read -r model crate; do
+        crates+=(-p "$crate" --config "profile.release.package.$crate.rustflags=[\"-Clink-arg=-Wl,-install_name,@rpath/$model.dylib\", \"-Clink-arg=-Wl,-dead_strip_dylibs\"]" \
+            --config "profile.release.package.$crate.strip=false")
+    done < <(fmu_rows)
     lipo="$(macos_lipo)" || die "llvm-lipo not found (Debian package llvm): run ./scripts/setup"
     t="$(now)"
     for row in "${MACOS_PLATFORMS[@]}"; do
         IFS=: read -r platform triple minos <<<"$row"
         mkdir -p "$out/$platform"
+        log "macOS $platform: cargo zigbuild build --release -Zbuild-std=std,panic_unwind" \
+            "--target $triple ${crates[*]} --lib (minos $minos)" >&2
+        macos_cargo "$triple" build --release -Zbuild-std=std,panic_unwind -Zprofile-rustflags "${crates[@]}" --lib "$@" >&2 \
+            || die "macOS $platform cargo build failed (see the compiler output above)"
         while read -r model crate; do
-            log "macOS $platform: cargo zigbuild rustc --release -Zbuild-std=std,panic_unwind" \
-                "--target $triple -p $crate --lib (minos $minos)" >&2
-            macos_cargo "$triple" rustc --release -Zbuild-std=std,panic_unwind -p "$crate" --lib "$@" \
-                -- -Clink-arg=-Wl,-install_name,@rpath/"$model".dylib -Clink-arg=-Wl,-dead_strip_dylibs >&2 \
-                || die "macOS $platform cargo build of $crate failed (see the compiler output above)"
             lib="$(macos_target_dir)/$triple/release/lib$model.dylib"
             [ -f "$lib" ] || die "macOS library not found: $lib"
             cp "$lib" "$out/$platform/$model.dylib"
