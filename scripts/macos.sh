@@ -83,13 +83,14 @@ macos_versions() {
 }
 
 macos_build() {
-    local out="$1" lipo t row platform triple minos model crate lib thin=() crates=()
+    local out="$1" lipo t row platform triple minos model crate lib thin=() crates=() names=()
     shift
     # per FMU crate: its install name (and -dead_strip_dylibs) as the crate's own rustflags in the
     # release profile (-Zprofile-rustflags), so ONE cargo invocation per architecture links every
     # FMU with its own install name; nothing in the manifests changes, so no other platform's
     # build is touched
     while read -r model crate; do
+        names+=(-p "$crate")
         crates+=(-p "$crate" --config "profile.release.package.$crate.rustflags=[\"-Clink-arg=-Wl,-install_name,@rpath/$model.dylib\", \"-Clink-arg=-Wl,-dead_strip_dylibs\"]" \
             --config "profile.release.package.$crate.strip=false")
     done < <(fmu_rows)
@@ -99,7 +100,8 @@ macos_build() {
         IFS=: read -r platform triple minos <<<"$row"
         mkdir -p "$out/$platform"
         log "macOS $platform: cargo zigbuild build --release -Zbuild-std=std,panic_unwind" \
-            "--target $triple ${crates[*]} --lib (minos $minos)" >&2
+            "-Zprofile-rustflags --target $triple ${names[*]} --lib (minos $minos; per crate" \
+            "--config profile.release.package.<crate>.rustflags: its install name)" >&2
         macos_cargo "$triple" build --release -Zbuild-std=std,panic_unwind -Zprofile-rustflags "${crates[@]}" --lib "$@" >&2 \
             || die "macOS $platform cargo build failed (see the compiler output above)"
         while read -r model crate; do
