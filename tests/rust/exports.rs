@@ -131,6 +131,15 @@ fn check_layout(name: &str, archive: &std::path::Path, release: bool) {
     for (b, f) in binaries.iter().zip(&found) {
         assert!(f, "{}: no {b}; entries: {:?}", archive.display(), ex.entries);
     }
+    // documentation/build.txt names the build the archive comes from (host-only: linux64 only;
+    // release: every platform), and the archive holds exactly that build's platforms (above;
+    // tests/python/test_binaries.py checks the note's folder list for both builds and editions).
+    let note = std::fs::read_to_string(ex.dir.path().join("documentation").join("build.txt"))
+        .unwrap_or_else(|e| panic!("{name}: no documentation/build.txt: {e}"));
+    let says_release = note.contains("Release build (./scripts/build --all-platforms)");
+    assert!(says_release || note.contains("Host-only build (./scripts/build)"), "{name}: build.txt names no build:
+{note}");
+    assert_eq!(says_release, release, "{}: build.txt says a {} build", archive.display(), if says_release { "release" } else { "host-only" });
     let mut uniq = ex.entries.clone();
     uniq.sort();
     uniq.dedup();
