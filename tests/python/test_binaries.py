@@ -14,7 +14,9 @@ the platform they hold.
   ``binaries/linux64/<modelIdentifier>.so`` (an x86-64 ELF shared object; FMI 3.0:
   ``x86_64-linux``), the release FMUs of ``./scripts/build --all-platforms`` (dist/release/)
   also ``binaries/win64`` (checked in ``test_win64.py``; FMI 3.0: ``x86_64-windows`` and
-  ``aarch64-linux``, ``test_aarch64.py``), and are otherwise the host-only FMUs byte for byte.
+  ``aarch64-linux``, ``test_aarch64.py``) and the universal macOS ``binaries/darwin64`` (FMI 3.0:
+  ``x86_64-darwin`` and ``aarch64-darwin``; ``test_macos.py``), and are otherwise the host-only
+  FMUs byte for byte. The host-only FMUs claim no other platform, macOS included.
 * The ``.so`` loads in a fresh process and answers ``fmi2GetVersion`` / ``fmi2GetTypesPlatform``
   (the rest of the suite runs the same binaries through fmpy).
 
