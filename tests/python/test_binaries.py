@@ -14,7 +14,9 @@ the platform they hold.
   ``binaries/linux64/<modelIdentifier>.so`` (an x86-64 ELF shared object; FMI 3.0:
   ``x86_64-linux``), the release FMUs of ``./scripts/build --all-platforms`` (dist/release/)
   also ``binaries/win64`` (checked in ``test_win64.py``; FMI 3.0: ``x86_64-windows`` and
-  ``aarch64-linux``, ``test_aarch64.py``), and are otherwise the host-only FMUs byte for byte.
+  ``aarch64-linux``, ``test_aarch64.py``) and the universal macOS ``binaries/darwin64`` (FMI 3.0:
+  ``x86_64-darwin`` and ``aarch64-darwin``; ``test_macos.py``), and are otherwise the host-only
+  FMUs byte for byte. The host-only FMUs claim no other platform, macOS included.
 * The ``.so`` loads in a fresh process and answers ``fmi2GetVersion`` / ``fmi2GetTypesPlatform``
   (the rest of the suite runs the same binaries through fmpy).
 
@@ -143,10 +145,12 @@ def test_undefined_symbols_are_c_runtime_or_weak(shipped):
 #: the platform folders of each build's FMUs (scripts/build, docs/platforms.md): host-only
 #: (./scripts/build, dist/) and release (./scripts/build --all-platforms, dist/release/)
 PLATFORMS = {("host", "fmi2"): {"linux64"}, ("host", "fmi3"): {"x86_64-linux"},
-             ("release", "fmi2"): {"linux64", "win64"},
-             ("release", "fmi3"): {"x86_64-linux", "x86_64-windows", "aarch64-linux"}}
+             ("release", "fmi2"): {"linux64", "win64", "darwin64"},
+             ("release", "fmi3"): {"x86_64-linux", "x86_64-windows", "aarch64-linux",
+                                   "x86_64-darwin", "aarch64-darwin"}}
 EXTENSION = {"linux64": "so", "x86_64-linux": "so", "aarch64-linux": "so", "win64": "dll",
-             "x86_64-windows": "dll"}
+             "x86_64-windows": "dll", "darwin64": "dylib", "x86_64-darwin": "dylib",
+             "aarch64-darwin": "dylib"}
 
 
 def fmu_of(model: str, build: str, edition: str):
