@@ -155,6 +155,10 @@ fn library_format_must_match_the_platform() {
     mz_only[..2].copy_from_slice(b"MZ");
     let mut macho = vec![0u8; 64];
     macho[..4].copy_from_slice(&[0xcf, 0xfa, 0xed, 0xfe]);
+    // a header with no CPU and no file type is refused: darwin64 holds an x86_64/arm64 dylib
+    assert!(check_library(&macho, "darwin64").unwrap_err().to_string().contains("cputype"));
+    macho[4..8].copy_from_slice(&0x0100_0007u32.to_le_bytes()); // CPU_TYPE_X86_64
+    macho[12..16].copy_from_slice(&6u32.to_le_bytes()); // MH_DYLIB
     check_library(&macho, "darwin64").unwrap();
     for (bytes, platform, what) in [
         (pe.clone(), "linux64", "not an ELF"),
