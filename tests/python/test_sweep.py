@@ -21,6 +21,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -213,6 +214,19 @@ def test_two_workers_give_the_serial_results_bit_for_bit(spec200, serial200, mas
     s = engine.run(load(spec200), tmp_path / "o", master=master, workers=2, progress=False, log=lambda m: None)
     assert s["executed"] == 200 and s["workers"] == 2 and s["lost_tasks"] == 0
     _same_results(serial200, tmp_path / "o" / "results.parquet")
+
+
+def test_the_rows_kept_in_memory_assemble_what_the_part_files_hold(spec200, serial200, tmp_path):
+    """A session assembles results.parquet from the rows it kept of the parts it wrote; a
+    store that parses every part file back (a resumed session's) gives the same bytes."""
+    from mrfmu.sweeps.store import Store
+    out = tmp_path / "copy"
+    shutil.copytree(serial200.parent, out)
+    (out / "results.parquet").unlink()
+    store = Store(out, load(spec200), resume=True)
+    assert not store._written
+    store.assemble(dict(load(spec200).runs()))
+    _same_results(serial200, out / "results.parquet")
 
 
 def test_a_dask_sweep_leaves_this_process_s_package_alone(spec200, master, tmp_path):
@@ -510,8 +524,8 @@ def test_the_metrics_are_their_definitions_bit_for_bit():
 
 
 def test_a_sum_that_overflows_is_not_a_non_finite_value():
-    """The finiteness check is one sum over all values: huge finite values that overflow it
-    still give an ok row; a NaN or an infinity fails the run, naming the column and time."""
+    """The finiteness check (the extremes of all values) passes huge finite values whose sum
+    overflows: an ok row; a NaN or an infinity fails the run, naming the column and time."""
     job = runner.Job.from_spec(load(ROOT / "studies" / "sweeps" / "example.toml"), "fmu-master")
     header = ["time", "car.z_b", "car.a_b", "car.x_rel", "car.F_tyre"]
     data = np.array([[0.0, 1e-3, 2e-3], [1e308, 1e308, 1e308], [1.0, 2.0, 3.0], [0.5, 0.5, 0.5], [1.0, 1.0, 1.0]])

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import atexit
 import io
+import math
 import multiprocessing.util
 import os
 import struct
@@ -199,7 +200,7 @@ def row_from_columns(job: Job, row: dict, params: dict, header: list[str], data:
             value = float(fn(t, cols, **opts))
         except Exception as e:  # a metric's failure is this run's failure, not the sweep's
             return {**row, "metrics": {}, "status": "failed", "error": f"metric {name}: {type(e).__name__}: {e}"}
-        if not np.isfinite(value):
+        if not math.isfinite(value):
             return {**row, "metrics": {}, "status": "failed", "error": f"metric {name} is not finite ({value})"}
         row["metrics"][name] = value
     if job.keeps_series(params):
@@ -224,13 +225,15 @@ def _metric_plan(job: Job, _cache: dict = {}) -> list:
 
 
 def _all_finite(data: np.ndarray) -> bool:
-    """Every value finite, as far as one reduction can tell: the sum of all values (one pass
-    over the contiguous array, no temporary) is finite whenever they all are, except when it
-    overflows, and never when one is not (NaN and infinities propagate through a sum). A
-    ``False`` only sends the caller to the search by column, which then finds no bad value
-    after an overflow. ``time`` is included: it is finite whenever the run got this far."""
-    with np.errstate(over="ignore", invalid="ignore"):   # an overflow or inf - inf: no warning
-        return bool(np.isfinite(np.add.reduce(data, axis=None)))
+    """Every value finite, exactly: the smallest and the largest value are finite (a NaN
+    propagates through both reductions, an infinity is one of them). Two passes over the
+    contiguous array, no temporary, and nothing that can overflow, so no floating-point
+    warning state to set up (``np.errstate`` cost more than the reductions). ``time`` is
+    included: it is finite whenever the run got this far."""
+    return math.isfinite(_MIN(data, None)) and math.isfinite(_MAX(data, None))
+
+
+_MIN, _MAX = np.minimum.reduce, np.maximum.reduce
 
 
 def execute_chunk(job: Job, runs: list[tuple[int, dict]]) -> list[dict]:

@@ -7,8 +7,9 @@
 ``OUT/sweep.json``      the last session's summary (python/mrfmu/sweeps/engine.py)
 ``OUT/results.parquet`` every run, sorted by run id, once all are finished: ``run``,
                         ``status`` ("ok" / "failed"), ``error``, the axes, the metrics (null
-                        for a failed run). Built from the parts alone, so it is the same bits
-                        however the runs were scheduled.
+                        for a failed run). Built from the parts alone (those written in this
+                        session from the rows kept in memory, not parsed back), so it is
+                        the same bits however the runs were scheduled or resumed.
 """
 from __future__ import annotations
 
@@ -44,6 +45,10 @@ class Store:
             if old.get("digest") != manifest["digest"]:
                 raise StoreError(f"{self.out}: the spec or the system files changed since this sweep started "
                                  f"(digest {old.get('digest')} -> {manifest['digest']}): cannot resume, use another --out")
+        # the rows of the parts this session wrote, by part file: assemble uses them instead
+        # of parsing those files back (the same values: JSON holds each float's shortest
+        # round-trip text; tests/python/test_sweep.py compares the Parquet with a resumed one)
+        self._written: dict[Path, list[dict]] = {}
         self.parts.mkdir(parents=True, exist_ok=True)
         if spec.timeseries:
             self.series.mkdir(exist_ok=True)
@@ -72,6 +77,7 @@ class Store:
         if path.exists():
             raise StoreError(f"{path} exists: runs {first}..{last} finished twice")
         _atomic_write(path, json.dumps(clean, allow_nan=True))
+        self._written[path] = clean
 
     def write_summary(self, text: str) -> None:
         _atomic_write(self.out / "sweep.json", text)
@@ -82,7 +88,8 @@ class Store:
         if anything stops it before, no ``results.parquet`` and no temporary file remain."""
         rows: dict[int, dict] = {}
         for p in sorted(self.parts.glob("*.json")):
-            for row in json.loads(p.read_text()):
+            part = self._written.get(p)
+            for row in (part if part is not None else json.loads(p.read_text())):
                 if row["run"] in rows:
                     raise StoreError(f"run {row['run']} appears twice in {self.parts}")
                 rows[row["run"]] = row
