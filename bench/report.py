@@ -332,7 +332,7 @@ def main() -> None:
               "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
         for x in sw["rows"]:
             L.append(f"| {x['runs']} x {x['stop']:g} s | {x['path']} | {x['workers']} | {x['chunk']} | {x['runs_per_s']:.1f} | "
-                     f"{x['limit_runs_per_s']:.0f} | {x['wall_over_limit']:.1f} | {x['cpu_s_per_run'] * 1e3:.3f} | "
+                     f"{x['limit_runs_per_s']:.0f} | {x['wall_over_limit']:.2f} | {x['cpu_s_per_run'] * 1e3:.3f} | "
                      f"{x['cpu_over_physics']:.2f} | {x.get('cpu_over_warm_recorded_physics', float('nan')):.2f} | "
                      f"{x['worker_peak_rss_mib']:.0f} | {x['load_before']:.1f}-{x['load_after']:.1f} |")
         L += ["", f"Results Parquet: {sw['parquet_bytes_per_run']:.0f} B per run; optional time series "
@@ -343,6 +343,13 @@ def main() -> None:
             k = (x["stop"], x["path"])
             if x["workers"] == 2 and x["runs"] > best.get(k, {}).get("runs", 0):   # the largest sweep
                 best[k] = x
+        for k, x in best.items():   # a repeated row: its median repeat
+            same = sorted((y for y in sw["rows"] if (y["stop"], y["path"], y["workers"], y["runs"]) == (*k, 2, x["runs"])),
+                          key=lambda y: y["wall_over_limit"])
+            best[k] = same[len(same) // 2]
+        for name, v in sw.get("repeats", {}).items():
+            summary.append(f"sweeps, {name}: wall / limit over {len(v)} repeats (each against the physics measured "
+                           f"just before it): median {sorted(v)[len(v) // 2]:.2f}x, {min(v):.2f}x to {max(v):.2f}x")
         for stop in sorted({k[0] for k in best}):
             pp, bt = best.get((stop, "per-process")), best.get((stop, "batch"))
             if pp and bt:

@@ -12,7 +12,12 @@ the bump, 6 metrics of 4 recorded columns) scaled up, on Dask LocalClusters of 1
 For runs of 2 s (``samples = 600``: 9000 runs; 900 runs too, for the memory) and of 60 s
 (``samples = 20``: 300 runs). The **physics limit** is steps per run x CPU time of one coupled
 step (``fmu-master simulate --record none --summary``: the stepping loop's thread CPU time over
-a 60 s run, the best of 3), divided by the workers.
+a 60 s run, the best of 3), divided by the workers. It is measured again right before every
+row and that row is rated against it: on a shared host the speed of the same code drifts by
+tens of percent within minutes, so a limit taken once at the start rates later rows against a
+different machine (the recorded-physics references are scaled by the same factor). The batch
+path on 2 workers, the row of the targets, is measured ``REPEATS`` times; the median and the
+range of its wall / limit are printed and saved (``repeats``).
 
 Each worker imports the engine before the measurement starts (``_warm_up``, its CPU reported
 apart); the batch master's start is measured, on the worker's first task.
@@ -49,6 +54,7 @@ from mrfmu.sweeps.spec import load, validate
 
 SPEC = C.REPO / "studies" / "sweeps" / "example.toml"
 CHUNK = 250
+REPEATS = 5
 
 
 def scaled(spec, samples: int, stop: float):
@@ -181,23 +187,30 @@ def main() -> int:
                    f"fmu-master batch {warm * 1e9:.1f} ns, {warm_recorded * 1e9:.1f} ns recording them "
                    f"(x{warm_recorded / warm:.2f})")
         same = {}
+        # (per process?, workers, chunk, repetitions): the batch path on 2 workers, the targets'
+        # row, is measured REPEATS times, each against the physics measured right before it
         for stop, samples, plan in (
-                (2.0, 600, [(True, 1, 8), (True, 2, 8), (False, 1, CHUNK), (False, 2, CHUNK)]),
-                (2.0, 60, [(False, 2, CHUNK)]),
-                (60.0, 20, [(True, 1, 8), (True, 2, 8), (False, 1, 10), (False, 2, 10)])):
+                (2.0, 600, [(True, 1, 8, 1), (True, 2, 8, 1), (False, 1, CHUNK, 1), (False, 2, CHUNK, REPEATS)]),
+                (2.0, 60, [(False, 2, CHUNK, 1)]),
+                (60.0, 20, [(True, 1, 8, 1), (True, 2, 8, 1), (False, 1, 10, 1), (False, 2, 10, REPEATS)])):
             spec = scaled(base, samples, stop)
             steps = round((spec.stop - spec.start) / spec.step)
-            physics = steps * step
-            C.progress(f"sweep: {spec.n_runs} runs of {stop:g} s (physics {physics * 1e3:.3f} ms CPU per run, "
-                       f"{steps * recorded * 1e3:.3f} ms with the sweep's recording)")
+            C.progress(f"sweep: {spec.n_runs} runs of {stop:g} s (physics {steps * step * 1e3:.3f} ms CPU per run at the "
+                       f"start, {steps * recorded * 1e3:.3f} ms with the sweep's recording)")
             outs = []
-            for pp, w, chunk in plan:
-                o = tmp / f"{stop:g}-{samples}-{'pp' if pp else 'b'}-{w}"
-                rows.append(measure(spec, master, o, w, pp, chunk, physics, steps * recorded, steps * warm_recorded))
-                outs.append(o)
+            for pp, w, chunk, reps in plan:
+                for k in range(reps):
+                    o = tmp / f"{stop:g}-{samples}-{'pp' if pp else 'b'}-{w}-{k}"
+                    # the machine's speed drifts (on a shared host, by tens of percent within
+                    # minutes): each row's limit is the physics measured just before it
+                    now = step_cpu_s(base, master, tmp)
+                    row = measure(spec, master, o, w, pp, chunk, steps * now, steps * recorded * now / step,
+                                  steps * warm_recorded * now / step)
+                    rows.append({**row, "step_cpu_s": now, "repeat": k, "repeats": reps})
+                    outs.append(o)
             ref = (outs[0] / "results.parquet").read_bytes()
             same[f"{spec.n_runs} x {stop:g} s"] = all((o / "results.parquet").read_bytes() == ref for o in outs)
-        size = (tmp / "2-600-b-2" / "results.parquet").stat().st_size / 9000
+        size = (tmp / "2-600-b-2-0" / "results.parquet").stat().st_size / 9000
         # the optional time series: 10 runs with output.timeseries = true, every output recorded
         raw = copy.deepcopy(base.raw)
         raw["grid"] = {"damper.u": [0.0, 2.0]}
@@ -207,7 +220,14 @@ def main() -> int:
         engine.run(ts, tmp / "ts", master=master, serial=True, progress=False, log=lambda m: None)
         files = list((tmp / "ts" / "timeseries").glob("*.parquet"))
         ts_bytes = sum(f.stat().st_size for f in files) / len(files)
-        out = {"spec": str(SPEC.relative_to(C.REPO)), "step_cpu_s": step, "recorded_step_cpu_s": recorded,
+        spread = {}
+        for x in rows:
+            if x["repeats"] > 1:
+                spread.setdefault(f"{x['runs']} x {x['stop']:g} s, {x['path']}, {x['workers']} workers", []).append(x["wall_over_limit"])
+        for k, v in spread.items():
+            C.progress(f"sweep: {k}: wall / limit over {len(v)} repeats: median x{sorted(v)[len(v) // 2]:.2f}, "
+                       f"x{min(v):.2f} to x{max(v):.2f}")
+        out = {"spec": str(SPEC.relative_to(C.REPO)), "step_cpu_s": step, "repeats": spread, "recorded_step_cpu_s": recorded,
                "batch_step_cpu_s": warm, "batch_recorded_step_cpu_s": warm_recorded, "columns_recorded": len(base.record),
                "metrics": len(base.metrics), "rows": rows, "parquet_bytes_per_run": size,
                "timeseries_bytes_per_run": ts_bytes, "timeseries_columns": len(ts.record) + 1,

@@ -24,6 +24,7 @@ import contextlib
 import json
 import logging
 import os
+import pickle
 import signal
 import sys
 import threading
@@ -201,7 +202,7 @@ def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = Fa
     try:
         if serial:
             for c in tasks:
-                save(_timed_chunk(job, c))
+                save(runner.execute_chunk(job, c))
         elif tasks:
             with contextlib.ExitStack() as stack:
                 if client is None:
@@ -214,12 +215,12 @@ def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = Fa
                 n_workers = _total_threads(client) or n_workers
                 from distributed import as_completed
                 digest = spec.digest()  # hashes the system files: once, not per task
-                futures = [client.submit(_timed_chunk, job, c, key=f"sweep-{digest}-{c[0][0]}", retries=0)
+                futures = [client.submit(_packed_chunk, job, c, key=f"sweep-{digest}-{c[0][0]}", retries=0)
                            for c in tasks]
                 try:
                     for f in as_completed(futures):
                         try:
-                            rows = f.result()
+                            rows = pickle.loads(f.result())
                         except Exception as e:  # the engine lost the task (e.g. KilledWorker too often)
                             stats["lost"] += 1
                             log(f"task {f.key} lost: {type(e).__name__}: {e} (its runs are retried on --resume)")
@@ -275,7 +276,9 @@ def _total_threads(client) -> int:
     return sum(w.get("nthreads", 1) for w in info.values())
 
 
-def _timed_chunk(job, runs):
-    """:func:`runner.execute_chunk`: the rows with each run's wall time (for the engine's
-    overhead)."""
-    return runner.execute_chunk(job, runs)
+def _packed_chunk(job, runs) -> bytes:
+    """A Dask task: :func:`runner.execute_chunk`'s rows, pickled here into one ``bytes``. Dask
+    sends bytes as they are; a list of row dicts it would walk object by object (msgpack with
+    a pickle fallback) on both sides, which took about half of a worker's event-loop CPU and
+    a third of the client's in a sweep of 2 s runs (docs/sweeps.md, "Throughput")."""
+    return pickle.dumps(runner.execute_chunk(job, runs), protocol=5)
