@@ -95,6 +95,8 @@ class Job:
 
 def text(x) -> str:
     """A parameter value as the master parses it: shortest round-trip for Reals (the same bits)."""
+    if type(x) is float:   # the usual case first: a sweep's drawn Reals (5 per run)
+        return repr(x)
     if isinstance(x, bool):
         return "true" if x else "false"
     if isinstance(x, (int, np.integer)):

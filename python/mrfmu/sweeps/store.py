@@ -98,18 +98,21 @@ class Store:
             raise StoreError(f"{len(missing)} runs not finished (first: {missing[:5]}): run again with --resume")
         ids = sorted(rows)
         spec = self.spec
+        ordered = [rows[i] for i in ids]
         cols = {"run": pa.array(ids, pa.int64()),
-                "status": pa.array([rows[i]["status"] for i in ids], pa.string()),
-                "error": pa.array([rows[i]["error"] for i in ids], pa.string())}
+                "status": pa.array([r["status"] for r in ordered], pa.string()),
+                "error": pa.array([r["error"] for r in ordered], pa.string())}
+        ordered_params = [params[i] for i in ids]
         for a in spec.axes():
             if a == "case":
-                cols[a] = pa.array([params[i][a] for i in ids], pa.string())
+                cols[a] = pa.array([p[a] for p in ordered_params], pa.string())
                 continue
             inst, var = a.split(".", 1)
             typ = ARROW[spec.instances[inst][var].type]
-            cols[a] = pa.array([params[i][a] for i in ids], typ)
+            cols[a] = pa.array([p[a] for p in ordered_params], typ)
+        metrics = [r["metrics"] for r in ordered]
         for m in spec.metrics:
-            cols[m] = pa.array([rows[i]["metrics"].get(m) for i in ids], pa.float64())
+            cols[m] = pa.array([d.get(m) for d in metrics], pa.float64())
         table = pa.table(cols)
         out = self.out / "results.parquet"
         tmp = self.out / ".results.parquet.tmp"
