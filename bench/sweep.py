@@ -15,7 +15,8 @@ step (``fmu-master simulate --record none --summary``: the stepping loop's threa
 a 60 s run, the best of 3), divided by the workers. It is measured again right before every
 row and that row is rated against it: on a shared host the speed of the same code drifts by
 tens of percent within minutes, so a limit taken once at the start rates later rows against a
-different machine (the recorded-physics references are scaled by the same factor). The batch
+different machine (the recorded references too: ``simulate`` recording, best of 3, and the warm
+batch master recording, best of 2). The batch
 path on 2 workers, the row of the targets, is measured ``REPEATS`` times; the median and the
 range of its wall / limit are printed and saved (``repeats``).
 
@@ -203,10 +204,11 @@ def main() -> int:
                     o = tmp / f"{stop:g}-{samples}-{'pp' if pp else 'b'}-{w}-{k}"
                     # the machine's speed drifts (on a shared host, by tens of percent within
                     # minutes): each row's limit is the physics measured just before it
-                    now = step_cpu_s(base, master, tmp)
-                    row = measure(spec, master, o, w, pp, chunk, steps * now, steps * recorded * now / step,
-                                  steps * warm_recorded * now / step)
-                    rows.append({**row, "step_cpu_s": now, "repeat": k, "repeats": reps})
+                    now, now_rec = step_cpu_s(base, master, tmp), step_cpu_s(base, master, tmp, record=True)
+                    now_warm = batch_step_cpu_s(base, master, tmp, runs=2)[1]
+                    row = measure(spec, master, o, w, pp, chunk, steps * now, steps * now_rec, steps * now_warm)
+                    rows.append({**row, "step_cpu_s": now, "recorded_step_cpu_s": now_rec,
+                                 "batch_recorded_step_cpu_s": now_warm, "repeat": k, "repeats": reps})
                     outs.append(o)
             ref = (outs[0] / "results.parquet").read_bytes()
             same[f"{spec.n_runs} x {stop:g} s"] = all((o / "results.parquet").read_bytes() == ref for o in outs)

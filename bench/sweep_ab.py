@@ -1,0 +1,100 @@
+"""The sweep engine of another checkout against this one, side by side (docs/sweeps.md).
+
+    .venv/bin/python bench/sweep_ab.py OLD_TREE [--rounds 8] [--samples 600] [--stop 2] [--workers 2]
+
+``OLD_TREE`` is a checkout of another commit (``git worktree add /tmp/old REV``); only its
+``python/`` is used: both engines run this tree's ``fmu-master`` and FMUs on this tree's example
+spec (studies/sweeps/example.toml scaled as in bench/sweep.py: ``samples = 600``, 9000 runs of
+2 s), each sweep in its own process on a fresh LocalCluster, the two trees alternating (ABBA
+order) for ``--rounds`` rounds. Each sweep is rated against the physics limit measured right
+before it (bench/sweep.py's ``step_cpu_s``), because the speed of a shared host drifts within
+minutes; the paired ratio new / old of each round is the figure to read. Writes
+out/bench/sweep_ab.json; nothing is asserted.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import common as C
+
+ONE = r"""
+import copy, json, sys, tempfile
+from pathlib import Path
+from mrfmu.sweeps import engine
+from mrfmu.sweeps.spec import load, validate
+
+def warm_up():   # as bench/sweep.py's: the worker imports the engine before it is measured
+    import mrfmu.sweeps.engine, mrfmu.sweeps.metrics  # noqa: F401
+
+def main():
+    path = Path({spec!r})
+    raw = copy.deepcopy(load(path).raw)
+    raw["random"]["samples"], raw["simulation"]["stop"] = {samples}, {stop}
+    spec = validate(raw, path)
+    with engine.dask_client({workers}, None) as client:
+        client.run(warm_up)
+        s = engine.run(spec, Path(tempfile.mkdtemp()) / "o", master={master!r}, client=client,
+                       chunk={chunk}, progress=False, log=lambda m: None)
+    print(json.dumps({{"engine": engine.__file__, "runs": s["executed"], "wall_s": s["wall_s"]}}))
+
+if __name__ == "__main__":
+    main()
+"""
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("old", type=Path)
+    ap.add_argument("--rounds", type=int, default=8)
+    ap.add_argument("--samples", type=int, default=600)
+    ap.add_argument("--stop", type=float, default=2.0)
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    import sweep as B
+    from mrfmu.sweeps.spec import load
+    old = (a.old / "python").resolve()
+    if not (old / "mrfmu" / "sweeps" / "engine.py").is_file():
+        sys.exit(f"{old} holds no mrfmu/sweeps/engine.py: give the root of a checkout")
+    chunk = B.CHUNK if a.stop < 10 else 10
+    steps = round(a.stop / 1e-3)
+    tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-ab-"))
+    script = tmp / "one.py"
+    script.write_text(ONE.format(spec=str(B.SPEC), samples=a.samples, stop=a.stop, workers=a.workers,
+                                 master=str(C.MASTER), chunk=chunk))
+    res: dict[str, list[float]] = {"old": [], "new": []}
+    for r in range(a.rounds):
+        for name in ("old", "new") if r % 2 == 0 else ("new", "old"):
+            step = B.step_cpu_s(load(B.SPEC), C.MASTER, tmp)
+            env = {**os.environ, "FMU_MASTER": str(C.MASTER)}
+            if name == "old":
+                env["PYTHONPATH"] = str(old)
+            p = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, cwd=C.REPO)
+            if p.returncode:
+                sys.exit(p.stderr[-3000:])
+            s = json.loads(p.stdout.strip().splitlines()[-1])
+            expected = str(old) if name == "old" else str(C.REPO / "python")
+            if not s["engine"].startswith(expected):
+                sys.exit(f"the {name} sweep imported {s['engine']}, not the engine under {expected}")
+            ratio = s["wall_s"] / (s["runs"] * steps * step / a.workers)
+            res[name].append(ratio)
+            C.progress(f"sweep A/B round {r + 1}: {name}: {s['runs'] / s['wall_s']:.0f} runs/s, physics "
+                       f"{step * 1e9:.1f} ns per step just before, wall / limit x{ratio:.2f}")
+    paired = [n / o for n, o in zip(res["new"], res["old"])]
+    out = {"old": str(a.old), "samples": a.samples, "stop": a.stop, "workers": a.workers, "chunk": chunk,
+           "wall_over_limit": res, "paired_new_over_old": paired,
+           "median": {k: statistics.median(v) for k, v in res.items()}, "paired_median": statistics.median(paired)}
+    C.progress(f"sweep A/B: wall / limit, median old x{out['median']['old']:.3f} ({min(res['old']):.2f}-"
+               f"{max(res['old']):.2f}), new x{out['median']['new']:.3f} ({min(res['new']):.2f}-{max(res['new']):.2f}); "
+               f"paired new / old median {out['paired_median']:.3f}")
+    C.progress(f"wrote {C.save_json('sweep_ab.json', out).relative_to(C.REPO)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
