@@ -320,8 +320,9 @@ def main() -> None:
     if sw:
         L += ["## 8. Sweeps on Dask: per process and batch against the physics", "",
               f"The shipped example sweep ({sw['spec']}, {sw['columns_recorded']} columns recorded, {sw['metrics']} "
-              f"metrics) scaled up, on fresh LocalClusters; physics limit = steps per run x "
-              f"{sw['step_cpu_s'] * 1e9:.1f} ns per coupled step (CPU, `fmu-master --summary`"
+              f"metrics) scaled up, on fresh LocalClusters; physics limit = steps per run x the CPU time of "
+              f"a coupled step measured just before each row ({sw['step_cpu_s'] * 1e9:.1f} ns at the start; "
+              f"`fmu-master --summary`"
               + (f"; {sw['recorded_step_cpu_s'] * 1e9:.1f} ns recording the columns" if sw.get("recorded_step_cpu_s") else "")
               + f") / workers. CPU = the workers and their masters per run ({sw['cpus']} cores; load average per row)."
               + (f" In a warm `fmu-master batch` a coupled step costs {sw['batch_step_cpu_s'] * 1e9:.1f} ns, "

@@ -16,7 +16,7 @@ a 60 s run, the best of 3), divided by the workers. It is measured again right b
 row and that row is rated against it: on a shared host the speed of the same code drifts by
 tens of percent within minutes, so a limit taken once at the start rates later rows against a
 different machine (the recorded references too: ``simulate`` recording, best of 3, and the warm
-batch master recording, best of 2). The batch
+batch master recording, best of 3). The batch
 path on 2 workers, the row of the targets, is measured ``REPEATS`` times; the median and the
 range of its wall / limit are printed and saved (``repeats``).
 
@@ -205,7 +205,7 @@ def main() -> int:
                     # the machine's speed drifts (on a shared host, by tens of percent within
                     # minutes): each row's limit is the physics measured just before it
                     now, now_rec = step_cpu_s(base, master, tmp), step_cpu_s(base, master, tmp, record=True)
-                    now_warm = batch_step_cpu_s(base, master, tmp, runs=2)[1]
+                    now_warm = batch_step_cpu_s(base, master, tmp, runs=3)[1]
                     row = measure(spec, master, o, w, pp, chunk, steps * now, steps * now_rec, steps * now_warm)
                     rows.append({**row, "step_cpu_s": now, "recorded_step_cpu_s": now_rec,
                                  "batch_recorded_step_cpu_s": now_warm, "repeat": k, "repeats": reps})
