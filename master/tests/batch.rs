@@ -177,3 +177,38 @@ fn simulate_into_a_used_buffer_gives_the_bits_of_simulate() {
     assert_eq!(reused.data.len(), fresh.data.len());
     assert!(reused.data.iter().zip(&fresh.data).all(|(a, b)| a.to_bits() == b.to_bits()));
 }
+
+/// Recording every `every`-th step, and a component's columns split by another's, index the
+/// rows and columns right: the same bits as picking those rows (steps 0, every, 2 every, ...
+/// and the last) and columns out of a full recording in component order. A 0.5005 s run at 1
+/// ms has 501 steps, the last one short; every 1, 7 (501 = 7 x 71 + 4: the last row extra) and
+/// 501 (the first and the last row only).
+#[test]
+fn every_nth_step_and_interleaved_columns_pick_the_full_recordings_rows() {
+    let car = Fmu::load(&dist().join("quarter_car.fmu")).unwrap();
+    let damper = Fmu::load(&dist().join("mr_damper.fmu")).unwrap();
+    let options = |record: Vec<&str>, every: usize| Options {
+        t0: 0.0,
+        t_end: 0.5005,
+        h: 1e-3,
+        interpolation: Interpolation::Zoh,
+        record: Record::Vars(record.into_iter().map(String::from).collect()),
+        every,
+    };
+    let full = car_damper_bump(&car, &damper, 0.5005).simulate(&options(vec!["car.z_b", "car.a_b", "damper.F"], 1)).unwrap();
+    assert_eq!(full.steps, 501);
+    assert_eq!(full.rows(), 502);
+    // car, damper, car: the car's group has columns 1 and 3
+    let names = vec!["car.a_b", "damper.F", "car.z_b"];
+    for every in [1, 7, 501] {
+        let tr = car_damper_bump(&car, &damper, 0.5005).simulate(&options(names.clone(), every)).unwrap();
+        let picked: Vec<usize> = (0..=501).filter(|n| n % every == 0 || *n == 501).collect();
+        assert_eq!(tr.rows(), picked.len(), "every {every}");
+        assert_eq!(tr.columns, ["time", "car.a_b", "damper.F", "car.z_b"]);
+        for (r, &n) in picked.iter().enumerate() {
+            let want = [full.data[n * 4], full.data[n * 4 + 2], full.data[n * 4 + 3], full.data[n * 4 + 1]];
+            let got = &tr.data[r * 4..r * 4 + 4];
+            assert!(got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "every {every}, row {r} (step {n}): {got:?} vs {want:?}");
+        }
+    }
+}
