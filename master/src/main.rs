@@ -415,9 +415,11 @@ fn encode_trajectory(traj: &Trajectory, head: &mut Vec<u8>, body: &mut Vec<u8>) 
         body.resize(n, 0);
     }
     if rows > 0 {
+        // column j = element j of every row (rows as slices: a `step_by` gather over the data
+        // cost 25 more instructions per recorded step of the sweep's 5 columns, callgrind)
         for (j, column) in body[..n].chunks_exact_mut(8 * rows).enumerate() {
-            for (dst, x) in column.chunks_exact_mut(8).zip(traj.data.iter().skip(j).step_by(width)) {
-                dst.copy_from_slice(&x.to_le_bytes());
+            for (dst, row) in column.chunks_exact_mut(8).zip(traj.data.chunks_exact(width)) {
+                dst.copy_from_slice(&row[j].to_le_bytes());
             }
         }
     }
