@@ -37,7 +37,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from . import runner
-from .store import Store
+from .store import Store, warm_up
 
 #: the mrfmu package (this file is mrfmu/sweeps/engine.py); the whole package goes to the
 #: workers (the sweeps import mrfmu.paper.ride_metrics)
@@ -158,6 +158,11 @@ def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = Fa
     if not Path(master).is_file():
         raise FileNotFoundError(f"fmu-master not found at {master}: cargo build --release -p fmu-master")
     store = Store(out, spec, resume)
+    # Arrow's first table and Parquet write of this process, while the workers start (not at the
+    # end, where it would keep them idle: store.warm_up)
+    warming = threading.Thread(target=warm_up, args=(min(spec.n_runs, 50_000), len(spec.metrics) + len(spec.axes())),
+                               daemon=True, name="sweep-arrow-warm-up")
+    warming.start()
     params = dict(spec.runs())
     done = store.finished()
     todo = [(i, p) for i, p in params.items() if i not in done]
@@ -232,6 +237,7 @@ def _run(spec, out: Path, *, guard: _Interrupts, master: Path, serial: bool = Fa
                     raise
         if not stats["lost"]:
             bar.close()
+            warming.join()
             results = store.assemble(params, publish=publish)
     except KeyboardInterrupt:
         interrupted = True

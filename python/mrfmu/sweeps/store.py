@@ -13,6 +13,7 @@
 """
 from __future__ import annotations
 
+import io
 import json
 import os
 from pathlib import Path
@@ -122,6 +123,24 @@ class Store:
         finally:
             tmp.unlink(missing_ok=True)   # gone after the rename
         return out
+
+
+def warm_up(rows: int, floats: int) -> None:
+    """Build and write (to memory) a table like :meth:`Store.assemble`'s: ``rows`` rows, a
+    run, status and error column and ``floats`` float64 columns with nulls, zstd Parquet. The
+    first such table of a process costs some 40-90 ms more than the next (measured in the
+    engine's client at the end of 9000-run sweeps: 59-137 ms cold, 36-43 ms after this), time in
+    which the sweep's workers are idle; the engine runs this in a thread while it waits for
+    them at the start. Only a cost moved: no state is kept, errors are ignored."""
+    try:
+        ids = list(range(rows))
+        nulls = [None if k % 7 == 0 else float(k) for k in ids]
+        cols = {"run": pa.array(ids, pa.int64()), "status": pa.array(["ok"] * rows, pa.string()),
+                "error": pa.array([None] * rows, pa.string())}
+        cols.update({f"m{j}": pa.array(nulls, pa.float64()) for j in range(floats)})
+        pq.write_table(pa.table(cols), io.BytesIO(), compression="zstd")
+    except Exception:  # noqa: BLE001 (an optimisation only)
+        pass
 
 
 def _atomic_write(path: Path, text: str) -> None:
