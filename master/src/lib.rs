@@ -8,11 +8,14 @@
 //! * [`ssp`]: reading an SSP 1.0 archive into a system;
 //! * [`ssv`]: SSP 1.0 parameter value files (`.ssv`), read strictly and checked against the
 //!   modelDescriptions;
+//! * [`metrics`]: the sweep metrics computed from a recorded trajectory (`--metric`), and the
+//!   check for non-finite values;
 //! * [`bench`]: timing and memory helpers shared by the benches and `scripts/bench`.
 
 pub mod bench;
 pub mod fmu;
 pub mod md;
+pub mod metrics;
 pub mod ssp;
 pub mod ssv;
 pub mod system;

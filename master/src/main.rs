@@ -1,9 +1,11 @@
 //! `fmu-master simulate`: co-simulate an `.ssp` or FMUs with a connection list, write CSV.
 //! `fmu-master batch`: many such runs in one process (the sweep engine's path), each request
-//! the arguments of a `simulate`, each answer the recorded columns as binary `f64`.
+//! the arguments of a `simulate`, each answer the run's metrics (`--metric`) and, unless the
+//! request says `--no-values`, its recorded columns as binary `f64`.
 //! Run `fmu-master --help` for the options.
 
 use fmu_master::fmu::Fmu;
+use fmu_master::metrics::{self, Metric, NonFinite};
 use fmu_master::system::{Interpolation, Options, Record, SystemBuilder, Trajectory};
 use fmu_master::{Error, err, ssp, stderr_line};
 use std::collections::HashMap;
@@ -54,6 +56,16 @@ OPTIONS:
                           of COMP.VAR
   --every K               record every K-th communication point (default 1; the last always)
   --output FILE.csv       where to write the CSV (default: - = stdout)
+  --metric NAME=KIND:COMP.VAR[:tolerance=X]
+                          compute a metric of a recorded variable (repeatable; COMP.VAR must
+                          be recorded): peak (max |x|), max, min, rms (sqrt of the mean of
+                          x^2 over the recorded samples), final (the last value),
+                          settling_time (the time from the start after which |x - x_final|
+                          stays within X max|x - x_final|, X = 0.02 by default)
+  --metrics FILE          write `rows N`, then either `non-finite COMP.VAR VALUE TIME` (the
+                          first non-finite recorded value, by column, then time: no metric is
+                          computed) or one `metric NAME VALUE` line per --metric, values in
+                          shortest round-trip decimal (FILE `-`: stderr)
   --summary FILE.json     also write the run's summary (steps, wall time of the stepping loop,
                           simulated seconds per wall second) as JSON
   --fmu-cache DIR          extract each FMU once into DIR (keyed by the archive's content:
@@ -67,9 +79,12 @@ BATCH (the sweep engine, scripts/sweeps/runner.py):
     request:  u32 n (little-endian), then n bytes: the arguments of one `fmu-master simulate`
               (from `simulate` on) separated by NUL bytes
     answer:   b'K', u32 columns, u64 rows, u32 n, then n bytes: per column u32 length + UTF-8
-              name; then columns x rows f64 (little-endian, column by column: all rows of
-              the first column (time), then of the second, ...: the values the CSV would
-              hold, exactly);
+              name; then the check: u32 0 if every recorded value is finite, else the index
+              of the first column holding a non-finite value (time is 0), u64 its row, f64
+              the value, f64 the time (zeros if finite); then u32 m and the m metrics (f64,
+              in --metric order; none if a value is non-finite); then columns x rows f64
+              (little-endian, column by column: all rows of the first column (time), then
+              of the second, ...: the values the CSV would hold, exactly);
               or b'E', u32 length, UTF-8 text: what `simulate` would have printed on stderr
               (the FMUs' warnings and errors, then `fmu-master: error: ...`)
     --values FILE (in a request, batch only): write the run's values (columns x rows f64, as
@@ -77,6 +92,9 @@ BATCH (the sweep engine, scripts/sweeps/runner.py):
               grown as needed, never shrunk) and answer b'V' with the same header and no
               values: the sweep engine passes them through a shared file in RAM instead of
               the pipe (python/mrfmu/sweeps/runner.py)
+    --no-values (in a request, batch only): answer b'M' with the same header, check and
+              metrics, and no values (a run whose metrics are all the master's and whose
+              series is not kept)
     Each FMU and SSP is loaded (unzipped, its library opened) once per process, by path; every
     run instantiates, sets up and initializes fresh instances of them, so a run starts from the
     state a new `simulate` process starts from (the FMUs keep no state outside their instances).
@@ -123,9 +141,17 @@ fn parse_args(args: &[String]) -> Result<(), Error> {
     simulate(args, &mut Loader::default()).map(|_| ())
 }
 
+/// A finished run: what was recorded, its first non-finite value, its metrics (none if there
+/// is a non-finite value).
+struct Run {
+    traj: Trajectory,
+    bad: Option<NonFinite>,
+    metrics: Vec<f64>,
+}
+
 /// One `simulate` (or `--help`: `None`); writes the CSV unless in a batch, where the caller
-/// sends the trajectory.
-fn simulate(args: &[String], loader: &mut Loader) -> Result<Option<Trajectory>, Error> {
+/// sends the run.
+fn simulate(args: &[String], loader: &mut Loader) -> Result<Option<Run>, Error> {
     if args.is_empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help" {
         print!("{HELP}");
         return Ok(None);
@@ -144,6 +170,8 @@ fn simulate(args: &[String], loader: &mut Loader) -> Result<Option<Trajectory>, 
     let mut every = 1usize;
     let mut output = PathBuf::from("-");
     let mut summary: Option<PathBuf> = None;
+    let mut metric_list: Vec<Metric> = Vec::new();
+    let mut metrics_file: Option<PathBuf> = None;
     let (mut quiet, mut verbose) = (false, false);
     let mut i = 1;
     let next = |i: &mut usize, flag: &str| -> Result<String, Error> {
@@ -194,6 +222,8 @@ fn simulate(args: &[String], loader: &mut Loader) -> Result<Option<Trajectory>, 
             "--every" => every = next(&mut i, a)?.parse().map_err(|_| err("--every needs a positive integer"))?,
             "--output" | "-o" => output = PathBuf::from(next(&mut i, a)?),
             "--summary" => summary = Some(PathBuf::from(next(&mut i, a)?)),
+            "--metric" => metric_list.push(next(&mut i, a)?.parse()?),
+            "--metrics" => metrics_file = Some(PathBuf::from(next(&mut i, a)?)),
             "--fmu-cache" => fmu_master::fmu::set_extraction_cache(PathBuf::from(next(&mut i, a)?)),
             "--quiet" | "-q" => quiet = true,
             "--verbose" | "-v" => verbose = true,
@@ -251,6 +281,14 @@ fn simulate(args: &[String], loader: &mut Loader) -> Result<Option<Trajectory>, 
     if !loader.batch {
         traj.save_csv(&output)?;
     }
+    let bad = metrics::check(&traj);
+    let mut values = Vec::with_capacity(metric_list.len());
+    if bad.is_none() {
+        metrics::evaluate(&traj, &metric_list, &mut values)?;
+    }
+    if let Some(p) = &metrics_file {
+        write_metrics(p, &traj, bad, &metric_list, &values)?;
+    }
     let sim = t_end - t0;
     if let Some(p) = &summary {
         use fmu_master::bench::Json;
@@ -282,7 +320,27 @@ fn simulate(args: &[String], loader: &mut Loader) -> Result<Option<Trajectory>, 
             if loader.batch { "batch answer".into() } else { output.display().to_string() }
         ));
     }
-    Ok(Some(traj))
+    Ok(Some(Run { traj, bad, metrics: values }))
+}
+
+/// `--metrics FILE` (see HELP).
+fn write_metrics(p: &PathBuf, traj: &Trajectory, bad: Option<NonFinite>, list: &[Metric], values: &[f64]) -> Result<(), Error> {
+    let mut text = format!("rows {}\n", traj.rows());
+    match bad {
+        Some(b) => text.push_str(&format!("non-finite {} {:?} {:?}\n", traj.columns[b.column], b.value, b.time)),
+        None => {
+            for (m, v) in list.iter().zip(values) {
+                text.push_str(&format!("metric {} {v:?}\n", m.name));
+            }
+        }
+    }
+    if p.as_os_str() == "-" {
+        for line in text.lines() {
+            stderr_line(line);
+        }
+        return Ok(());
+    }
+    std::fs::write(p, text).map_err(|e| err(format!("--metrics {}: {e}", p.display())))
 }
 
 /// `--ssv [COMP=]FILE`: `COMP=` when the text before the first `=` names no path (no `/`,
@@ -333,6 +391,13 @@ fn batch(args: &[String]) -> Result<(), Error> {
             Ok(s) => s.split('\0').map(str::to_string).collect(),
             Err(e) => return Err(err(format!("batch: request {k} is not UTF-8: {e}"))),
         };
+        let no_values = match args.iter().position(|a| a == "--no-values") {
+            Some(i) => {
+                args.remove(i);
+                true
+            }
+            None => false,
+        };
         let values = match args.iter().position(|a| a == "--values") {
             Some(i) if i + 1 < args.len() => Some(args.drain(i..i + 2).nth(1).unwrap_or_default()),
             Some(_) => return Err(err(format!("batch: request {k}: --values needs a file"))),
@@ -345,9 +410,13 @@ fn batch(args: &[String]) -> Result<(), Error> {
         };
         let mut text = fmu_master::capture_stderr(false);
         match result {
-            Ok(Some(traj)) => {
-                let n = encode_trajectory(&traj, &mut head, &mut body);
+            Ok(Some(run)) => {
+                let n = encode_run(&run, !no_values, &mut head, &mut body);
                 match values {
+                    _ if no_values => {
+                        head[0] = b'M';
+                        out.write_all(&head).map_err(io)?;
+                    }
                     None => {
                         out.write_all(&head).map_err(io)?;
                         out.write_all(&body[..n]).map_err(io)?;
@@ -365,7 +434,7 @@ fn batch(args: &[String]) -> Result<(), Error> {
                         out.write_all(&head).map_err(io)?;
                     }
                 }
-                loader.spare = traj.data;
+                loader.spare = run.traj.data;
             }
             Ok(None) => unreachable!("a request starting with `simulate` is a run"),
             Err(e) => {
@@ -396,9 +465,11 @@ fn raw_stdout() -> std::io::Result<std::fs::File> {
     }
 }
 
-/// A `K` answer (see HELP): its header into `head`, its values column by column into
-/// `body[..n]` (grown if needed, never shrunk); returns `n`.
-fn encode_trajectory(traj: &Trajectory, head: &mut Vec<u8>, body: &mut Vec<u8>) -> usize {
+/// A `K` answer (see HELP): its header, check and metrics into `head`, and (if `with_values`)
+/// its values column by column into `body[..n]` (grown if needed, never shrunk); returns `n`
+/// (0 without values).
+fn encode_run(run: &Run, with_values: bool, head: &mut Vec<u8>, body: &mut Vec<u8>) -> usize {
+    let traj = &run.traj;
     let (width, rows) = (traj.columns.len(), traj.rows());
     head.clear();
     head.push(b'K');
@@ -409,6 +480,18 @@ fn encode_trajectory(traj: &Trajectory, head: &mut Vec<u8>, body: &mut Vec<u8>) 
     for c in &traj.columns {
         head.extend_from_slice(&(c.len() as u32).to_le_bytes());
         head.extend_from_slice(c.as_bytes());
+    }
+    let b = run.bad.unwrap_or(NonFinite { column: 0, row: 0, value: 0.0, time: 0.0 });
+    head.extend_from_slice(&(b.column as u32).to_le_bytes());
+    head.extend_from_slice(&(b.row as u64).to_le_bytes());
+    head.extend_from_slice(&b.value.to_le_bytes());
+    head.extend_from_slice(&b.time.to_le_bytes());
+    head.extend_from_slice(&(run.metrics.len() as u32).to_le_bytes());
+    for v in &run.metrics {
+        head.extend_from_slice(&v.to_le_bytes());
+    }
+    if !with_values {
+        return 0;
     }
     let n = 8 * rows * width;
     if body.len() < n {

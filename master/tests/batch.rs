@@ -1,6 +1,7 @@
 //! `fmu-master batch` (the sweep engine's path, python/mrfmu/sweeps/runner.py): its answers are
 //! the values `fmu-master simulate` writes as CSV, column by column, through the pipe (`K`) or
-//! into a `--values` file (`V`); a reused result buffer changes no bit.
+//! into a `--values` file (`V`), or only the metrics (`M`, the `--metrics` file of
+//! `simulate`); a reused result buffer changes no bit.
 //!
 //! Needs the packaged FMUs and SSPs of `dist/` (`./scripts/build`).
 
@@ -62,8 +63,17 @@ impl Reader<'_> {
     fn u64(&mut self) -> u64 {
         u64::from_le_bytes(self.take(8).try_into().unwrap())
     }
-    /// A `K`/`V` header: (tag, names, rows).
+    fn f64(&mut self) -> f64 {
+        f64::from_le_bytes(self.take(8).try_into().unwrap())
+    }
+    /// A `K`/`V`/`M` header: (tag, names, rows); the check must say "all finite".
     fn header(&mut self) -> (u8, Vec<String>, usize) {
+        let (tag, names, rows, metrics) = self.header_and_metrics();
+        assert!(metrics.is_empty());
+        (tag, names, rows)
+    }
+    /// A `K`/`V`/`M` header with its metrics: (tag, names, rows, metrics).
+    fn header_and_metrics(&mut self) -> (u8, Vec<String>, usize, Vec<f64>) {
         let tag = self.take(1)[0];
         let (ncols, nrows, n) = (self.u32() as usize, self.u64() as usize, self.u32() as usize);
         let mut names = Reader(self.take(n));
@@ -74,7 +84,11 @@ impl Reader<'_> {
             })
             .collect();
         assert!(names.0.is_empty(), "the names block has {} bytes left", names.0.len());
-        (tag, cols, nrows)
+        let (bad, row, value, time) = (self.u32(), self.u64(), self.f64(), self.f64());
+        assert_eq!((bad, row, value, time), (0, 0, 0.0, 0.0), "every value finite");
+        let m = self.u32() as usize;
+        let metrics = (0..m).map(|_| self.f64()).collect();
+        (tag, cols, nrows, metrics)
     }
 }
 
@@ -211,4 +225,68 @@ fn every_nth_step_and_interleaved_columns_pick_the_full_recordings_rows() {
             assert!(got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "every {every}, row {r} (step {n}): {got:?} vs {want:?}");
         }
     }
+}
+
+/// `--metric`s of a run: the same bits in a batch answer without values (`M`) as in the
+/// `--metrics` file of `simulate`, and their definitions on the CSV's values (peak = max |x|,
+/// max, min, final; rms and settling_time's arithmetic: src/metrics.rs and
+/// tests/python/test_sweep.py against numpy).
+#[test]
+fn metrics_come_without_values_and_equal_simulates_metrics_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("metrics.txt");
+    let mut args = run_args("1.5");
+    args.extend(["--stop".to_string(), "1.5".to_string()]); // past the bump
+    for m in ["zp=peak:car.z_b", "amax=max:car.a_b", "amin=min:car.a_b", "fin=final:damper.F", "frms=rms:damper.F", "zs=settling_time:damper.F:tolerance=0.05"] {
+        args.extend(["--metric".to_string(), m.to_string()]);
+    }
+    let mut simulate = args.clone();
+    simulate.extend(["--metrics".to_string(), file.to_str().unwrap().to_string()]);
+    let (header, rows) = csv_of(&simulate);
+    let text = std::fs::read_to_string(&file).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), format!("rows {}", rows.len()));
+    let from_file: Vec<(String, f64)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(' ').collect();
+            assert_eq!((f.len(), f[0]), (3, "metric"), "{l}");
+            (f[1].to_string(), f[2].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(from_file.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), ["zp", "amax", "amin", "fin", "frms", "zs"]);
+    let col = |name: &str| -> Vec<f64> {
+        let j = header.iter().position(|h| h == name).unwrap();
+        rows.iter().map(|r| r[j]).collect()
+    };
+    let (z, a, f) = (col("car.z_b"), col("car.a_b"), col("damper.F"));
+    assert_eq!(from_file[0].1, z.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+    assert_eq!(from_file[1].1, a.iter().cloned().fold(f64::MIN, f64::max));
+    assert_eq!(from_file[2].1, a.iter().cloned().fold(f64::MAX, f64::min));
+    assert_eq!(from_file[3].1, *f.last().unwrap());
+    let mean_sq = f.iter().map(|v| v * v).sum::<f64>() / f.len() as f64;
+    assert!((from_file[4].1 - mean_sq.sqrt()).abs() <= 1e-12 * mean_sq.sqrt(), "rms {} vs {}", from_file[4].1, mean_sq.sqrt());
+    // settling_time by its definition, one sample at a time
+    let t = col("time");
+    let dev: Vec<f64> = f.iter().map(|v| (v - f[f.len() - 1]).abs()).collect();
+    let band = 0.05 * dev.iter().cloned().fold(0.0, f64::max);
+    let settled = match (0..dev.len()).filter(|&i| dev[i] > band).last() {
+        None => 0.0,
+        Some(i) => t[(i + 1).min(t.len() - 1)] - t[0],
+    };
+    assert!(settled > 0.0, "a column that moves");
+    assert_eq!(from_file[5].1, settled);
+
+    let mut batch = args.clone();
+    batch.push("--no-values".to_string());
+    let out = Command::new(master()).arg("batch").stdin(Stdio::piped()).output_with(&[request(&batch), request(&args)].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut r = Reader(&out.stdout);
+    let (tag, names, nrows, metrics) = r.header_and_metrics();
+    assert_eq!((tag, &names, nrows), (b'M', &header, rows.len()));
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&metrics), bits(&from_file.iter().map(|(_, v)| *v).collect::<Vec<_>>()));
+    let (tag, _, _, again) = r.header_and_metrics(); // with values: the same metrics, then the columns
+    assert_eq!((tag, bits(&again)), (b'K', bits(&metrics)));
+    assert_eq!(r.take(8 * nrows * names.len()).len(), 8 * nrows * names.len());
+    assert!(r.0.is_empty());
 }

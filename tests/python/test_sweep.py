@@ -499,45 +499,61 @@ def _reference_settling(t, x, tolerance):
     return float(t[min(outside[-1] + 1, len(t) - 1)] - t[0])
 
 
-def test_the_metrics_are_their_definitions_bit_for_bit():
-    """peak, rms and settling_time (computed without temporaries, runner.py's hot path) equal
-    max|x|, sqrt(mean(x^2)) and the settling definition to the bit, on edge cases: signed
-    zeros, NaN and infinities, ties of +-max, one sample, strided and reversed views."""
-    from mrfmu.sweeps import metrics
-    rng = np.random.default_rng(5)
-    cases = [np.zeros(4), -np.zeros(4), np.array([-0.0, 0.0]), np.array([0.0, -0.0]), np.array([-3.0, 2.0, 3.0]),
-             np.array([3.0, -3.0]), np.array([1.5]), np.array([np.inf, 1.0]), np.array([-np.inf, 1.0]),
-             np.array([1.0, np.nan, 2.0]), np.array([5e-324, -5e-324]), np.ones(9)]
-    for n in (2, 3, 17, 129, 2001):
-        x = rng.standard_normal(n) * 10.0 ** rng.integers(-6, 6)
-        cases += [x, np.exp(-np.arange(n) / (n / 8)) * np.cos(np.arange(n) * 0.3), np.stack([x, x]).T.copy()[:, 1]]
-    cases += [c[::-1] for c in cases] + [np.stack([c, -c]).T[:, 0] for c in cases]   # reversed, strided
+def test_the_masters_metrics_are_numpys_formulas_bit_for_bit(master, fresh_masters):
+    """peak, max, min, rms, final and settling_time, computed by fmu-master (--metric,
+    master/src/metrics.rs), equal numpy's max|x|, max, min, sqrt(mean(x^2)), x[-1] and the
+    settling definition (one sample at a time) on the same run's recorded series, to the bit:
+    runs of 5 to 20001 samples (numpy's pairwise sum of the squares changes its blocking at
+    8, 128 and every halving), on both paths."""
+    import dataclasses
+    job = runner.Job.from_spec(load(ROOT / "studies" / "sweeps" / "example.toml"), str(master))
+    extra = []
+    for c in ("car.z_b", "car.a_b", "car.F_tyre"):
+        for kind in ("peak", "max", "min", "rms", "final"):
+            extra.append((f"{c}:{kind}", (("kind", kind), ("column", c))))
+        for tol in (0.02, 0.5):
+            extra.append((f"{c}:settling:{tol}", (("kind", "settling_time"), ("column", c), ("tolerance", tol))))
+    reference = {"peak": lambda t, x: np.max(np.abs(x)), "max": lambda t, x: np.max(x), "min": lambda t, x: np.min(x),
+                 "rms": lambda t, x: np.sqrt(np.mean(x * x)), "final": lambda t, x: x[-1]}
     bits = lambda v: np.float64(v).tobytes()
-    for x in cases:
-        t = np.arange(len(x)) * 1e-3
-        cols = {"x": x}
-        with np.errstate(invalid="ignore", over="ignore"):
-            assert bits(metrics.peak(t, cols, "x")) == bits(np.max(np.abs(x))), x
-            assert bits(metrics.rms(t, cols, "x")) == bits(np.sqrt(np.mean(x * x))), x
-            for tol in (0.02, 0.05, 0.5):
-                assert bits(metrics.settling_time(t, cols, "x", tol)) == bits(_reference_settling(t, x, tol)), (x, tol)
+    checked = set()
+    for stop, step in ((0.004, 1e-3), (0.6, 0.005), (0.64, 0.005), (0.645, 0.005), (2.0, 1e-2), (2.0, 1e-3), (2.0, 1e-4)):
+        base = dataclasses.replace(job, stop=stop, step=step, metrics=tuple(extra), timeseries=True)
+        for batch in (True, False):
+            j = dataclasses.replace(base, batch=batch)
+            rows = runner.execute_chunk(j, [(0, {"damper.u": 1.0, "car.m_b": 342.0, "damper.rho": 900.0}),
+                                            (1, {"damper.u": 0.0, "car.m_b": 400.0, "damper.k_d": 300.0})])
+            for row in rows:
+                assert row["status"] == "ok", row["error"]
+                t = row["series"]["time"]
+                checked.add(t.size)
+                for name, value in row["metrics"].items():
+                    col, kind, *tol = name.split(":")
+                    if col not in row["series"]:
+                        continue
+                    x = row["series"][col]
+                    want = _reference_settling(t, x, float(tol[0])) if kind == "settling" else reference[kind](t, x)
+                    assert bits(value) == bits(want), (stop, step, batch, name, value, want)
+    assert checked == {5, 121, 129, 130, 201, 2001, 20001}
 
 
-def test_a_sum_that_overflows_is_not_a_non_finite_value():
-    """The finiteness check (the extremes of all values) passes huge finite values whose sum
-    overflows: an ok row; a NaN or an infinity fails the run, naming the column and time."""
+def test_the_masters_check_and_metrics_make_the_row():
+    """A non-finite value the master found fails the run, naming the column, value and time
+    (the text of both paths); a metric that is not finite fails it too; a case without a
+    metric's column gives None; the master's metrics and numpy's keep the spec's order."""
     job = runner.Job.from_spec(load(ROOT / "studies" / "sweeps" / "example.toml"), "fmu-master")
-    header = ["time", "car.z_b", "car.a_b", "car.x_rel", "car.F_tyre"]
-    data = np.array([[0.0, 1e-3, 2e-3], [1e308, 1e308, 1e308], [1.0, 2.0, 3.0], [0.5, 0.5, 0.5], [1.0, 1.0, 1.0]])
-    row = runner.row_from_columns(job, runner._row(1), {}, header, data)
-    with np.errstate(over="ignore"):
-        assert not np.isfinite(data.sum())   # the case meant: the sum overflows
-    assert row["status"] == "ok" and row["metrics"]["z_b_peak"] == 1e308
+    plan, _ = runner._plan(job, {}, "-")
+    assert [m[1] is None for m in plan.metrics] == [True] * 6 and not plan.values
+    assert [a for a in plan.head if a.startswith("m5=")] == ["m5=settling_time:car.z_b:tolerance=0.05"]
     for bad in (np.nan, np.inf, -np.inf):
-        d = data.copy()
-        d[3, 2] = bad
-        row = runner.row_from_columns(job, runner._row(1), {}, header, d)
+        row = runner.finish_row(runner._row(1), plan, 3, ("car.x_rel", bad, 0.002), (), (), None)
         assert row["status"] == "failed" and row["error"] == f"non-finite car.x_rel = {bad} at t = 0.002"
+    native = (1e308, 0.5, 1.0, 2.0, 3.0, 0.25)
+    row = runner.finish_row(runner._row(1), plan, 3, None, native, (), None)
+    assert row["status"] == "ok" and list(row["metrics"].items()) == list(zip([n for n, _ in job.metrics], native))
+    row = runner.finish_row(runner._row(1), plan, 3, None, (1.0, np.inf, 1.0, 1.0, 1.0, 1.0), (), None)
+    assert row["status"] == "failed" and row["error"] == "metric a_b_rms is not finite (inf)" and row["metrics"] == {}
+    assert runner.finish_row(runner._row(1), plan, 0, None, (), (), None)["error"] == "the master's CSV has no rows"
 
 
 @pytest.fixture

@@ -106,18 +106,30 @@ def text(x) -> str:
 
 def command(job: Job, params: dict, csv: Path) -> list[str]:
     """The run's ``fmu-master simulate`` command line."""
-    head, own = _command_parts(job, params, str(csv))
-    return [*head, *own]
+    plan, own = _plan(job, params, str(csv))
+    return [*plan.head, *own]
 
 
-def _command_parts(job: Job, params: dict, output: str, _cache: dict = {}) -> tuple[list[str], list[str]]:
-    """(the arguments every run of the same case, series choice and output shares, computed
-    once per job; the run's own ``--param``s)."""
+@dataclass(frozen=True)
+class Plan:
+    """What every run of one case and series choice of a job shares (made once per job)."""
+    head: list                   # the ``simulate`` command line before the run's own --params
+    # per metric of the spec, in order: (name, numpy function or None = the master's,
+    # its recorded columns, options, index among the master's metrics or None = a column this
+    # case does not record: the metric is None)
+    metrics: tuple
+    values: bool                 # the recorded columns are needed here (a kept series, numpy's metrics)
+    keep: bool                   # the series is kept
+
+
+def _plan(job: Job, params: dict, output: str, _cache: dict = {}) -> tuple[Plan, list[str]]:
+    """(the :class:`Plan` of the run's case and series choice, cached; the run's own
+    ``--param``s)."""
     keep = job.keeps_series(params)
     key = (id(job), params.get("case"), keep, output)
     system_args, fixed, record, params = job.variant(params)
-    head = _cache.get(key)
-    if head is None or head[0] is not job:
+    plan = _cache.get(key)
+    if plan is None or plan[0] is not job:
         if not keep:
             record = tuple(c for c in record if c not in job.series_only) or record
         cmd = [job.master, "simulate", *system_args, "--start", text(job.start), "--stop", text(job.stop),
@@ -128,13 +140,27 @@ def _command_parts(job: Job, params: dict, output: str, _cache: dict = {}) -> tu
             cmd += ["--fmu-cache", cache]
         for n, v in fixed:
             cmd += ["--param", f"{n}={text(v)}"]
+        steps, native = [], 0
+        for name, opts in job.metrics:
+            opts = dict(opts)
+            m = metric_registry.REGISTRY[opts.pop("kind")]
+            columns = tuple(opts[c] for c in m.columns)
+            index = None
+            if all(c in record for c in columns):
+                if m.fn is None:   # the master's: --metric NAME=KIND:COLUMN[:OPTION=VALUE]...
+                    cmd += ["--metric", ":".join([f"m{native}={m.name}", *columns, *(f"{o}={text(opts[o])}" for o in m.options if o in opts)])]
+                    index, native = native, native + 1
+                else:
+                    index = -1
+            steps.append((name, m.fn, columns, opts, index))
+        values = keep or any(fn is not None and index is not None for _, fn, _, _, index in steps)
         if len(_cache) > 64:
             _cache.clear()
-        head = _cache[key] = (job, cmd)
+        plan = _cache[key] = (job, Plan(cmd, tuple(steps), values, keep))
     own = []
     for n, v in params.items():
         own += ["--param", f"{n}={text(v)}"]
-    return head[1], own
+    return plan[1], own
 
 
 def _error_text(stderr: str, rc: int) -> str:
@@ -165,77 +191,79 @@ def execute(job: Job, run_id: int, params: dict) -> dict:
     """Run one simulation in its own ``fmu-master simulate`` process; the row: ``run``,
     ``status``, ``error``, metrics, optional series."""
     row = _row(run_id)
-    try:  # the CSV comes on stdout (no file to write, read and delete)
-        r = subprocess.run(command(job, params, Path("-")), capture_output=True, timeout=job.timeout_s,
+    plan, own = _plan(job, params, "-")
+    try:  # the CSV comes on stdout, the check and the master's metrics on stderr (no files)
+        r = subprocess.run([*plan.head, *own, "--metrics", "-"], capture_output=True, timeout=job.timeout_s,
                            stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired:
         return {**row, "status": "failed", "error": f"fmu-master did not finish within {job.timeout_s} s"}
     except OSError as e:
         return {**row, "status": "failed", "error": f"cannot start {job.master}: {e}"}
+    err = r.stderr.decode(errors="replace")
     if r.returncode != 0:
-        return {**row, "status": "failed", "error": _error_text(r.stderr.decode(errors="replace"), r.returncode)}
+        return {**row, "status": "failed", "error": _error_text(err, r.returncode)}
     try:
-        header, data = parse_csv(r.stdout)
-    except (ValueError, IndexError, OSError) as e:  # pyarrow's errors derive from ValueError/OSError
-        return {**row, "status": "failed", "error": f"cannot read the master's CSV: {type(e).__name__}: {e}"}
-    if data.shape[0] == 0:
+        nrows, bad, native = _metrics_lines(err)
+    except ValueError as e:
+        return {**row, "status": "failed", "error": f"cannot read the master's metrics: {e}"}
+    header, data = (), None
+    if plan.values and nrows and not bad:
+        try:
+            header, data = parse_csv(r.stdout)
+        except (ValueError, IndexError, OSError) as e:  # pyarrow's errors derive from ValueError/OSError
+            return {**row, "status": "failed", "error": f"cannot read the master's CSV: {type(e).__name__}: {e}"}
+        # column by column, as the batch path's answers: each column contiguous
+        data = np.ascontiguousarray(data.T)
+    return finish_row(row, plan, nrows, bad, native, header, data)
+
+
+def _metrics_lines(text: str) -> tuple[int, tuple | None, list[float]]:
+    """The ``--metrics -`` lines (the last ``rows N`` and what follows it) of a ``simulate``'s
+    stderr: (rows, (column, value, time) of the first non-finite value or None, the master's
+    metrics in --metric order)."""
+    lines = text.splitlines()
+    at = max((k for k, ln in enumerate(lines) if ln.startswith("rows ")), default=None)
+    if at is None:
+        raise ValueError("no `rows` line")
+    nrows, bad, native = int(lines[at].split()[1]), None, []
+    for ln in lines[at + 1:]:
+        f = ln.split(" ")
+        if f[0] == "non-finite" and len(f) == 4:
+            bad = (f[1], float(f[2]), float(f[3]))
+        elif f[0] == "metric" and len(f) == 3:
+            native.append(float(f[2]))
+    return nrows, bad, native
+
+
+def finish_row(row: dict, plan: Plan, nrows: int, bad: tuple | None, native, header, data) -> dict:
+    """The row of a run whose master finished with ``nrows`` recorded rows: failed if the
+    master found a non-finite value (``bad``: column, value, time); else the metrics in the
+    spec's order: the master's (``native``, in its order) and numpy's, computed from ``data``
+    (columns x rows, C order, float64: each column contiguous; the recorded ``header``
+    columns, given when ``plan.values``); then the kept series."""
+    if nrows == 0:
         return {**row, "status": "failed", "error": "the master's CSV has no rows"}
-    # column by column, as the batch path's answers: each column contiguous
-    return row_from_columns(job, row, params, header, np.ascontiguousarray(data.T))
-
-
-def row_from_columns(job: Job, row: dict, params: dict, header: list[str], data: np.ndarray) -> dict:
-    """The row of a run whose master finished: ``data`` (columns x rows, C order, float64: each
-    column contiguous) are the recorded ``header`` columns; non-finite values fail the run,
-    then the metrics."""
-    cols = dict(zip(header, data))
-    for name in (header[1:] if not _all_finite(data) else ()):   # the first bad value, by column
-        bad = np.nonzero(~np.isfinite(cols[name]))[0]
-        if bad.size:
-            return {**row, "status": "failed", "error": f"non-finite {name} = {cols[name][bad[0]]} at t = {cols['time'][bad[0]]}"}
-    t = cols["time"]
-    for name, fn, columns, opts in _metric_plan(job):
-        if any(c not in cols for c in columns):  # a case without that variable (e.g. no coil)
+    if bad is not None:
+        return {**row, "status": "failed", "error": f"non-finite {bad[0]} = {bad[1]} at t = {bad[2]}"}
+    cols = dict(zip(header, data)) if data is not None else {}
+    t = cols.get("time")
+    for name, fn, columns, opts, index in plan.metrics:
+        if index is None:  # a case without that variable (e.g. no coil)
             row["metrics"][name] = None
             continue
-        try:
-            value = float(fn(t, cols, **opts))
-        except Exception as e:  # a metric's failure is this run's failure, not the sweep's
-            return {**row, "metrics": {}, "status": "failed", "error": f"metric {name}: {type(e).__name__}: {e}"}
+        if fn is None:
+            value = native[index]
+        else:
+            try:
+                value = float(fn(t, cols, **opts))
+            except Exception as e:  # a metric's failure is this run's failure, not the sweep's
+                return {**row, "metrics": {}, "status": "failed", "error": f"metric {name}: {type(e).__name__}: {e}"}
         if not math.isfinite(value):
             return {**row, "metrics": {}, "status": "failed", "error": f"metric {name} is not finite ({value})"}
         row["metrics"][name] = value
-    if job.keeps_series(params):
+    if plan.keep:
         row["series"] = {h: cols[h] for h in header}
     return row
-
-
-def _metric_plan(job: Job, _cache: dict = {}) -> list:
-    """``(name, function, the recorded columns it reads, its options)`` per metric of the job,
-    resolved once per job, not per run."""
-    plan = _cache.get(id(job))
-    if plan is None or plan[0] is not job:
-        steps = []
-        for name, opts in job.metrics:
-            opts = dict(opts)
-            m = metric_registry.REGISTRY[opts.pop("kind")]
-            steps.append((name, m.fn, tuple(opts[c] for c in m.columns), opts))
-        if len(_cache) > 64:
-            _cache.clear()
-        plan = _cache[id(job)] = (job, steps)
-    return plan[1]
-
-
-def _all_finite(data: np.ndarray) -> bool:
-    """Every value finite, exactly: the smallest and the largest value are finite (a NaN
-    propagates through both reductions, an infinity is one of them). Two passes over the
-    contiguous array, no temporary, and nothing that can overflow, so no floating-point
-    warning state to set up (``np.errstate`` cost more than the reductions). ``time`` is
-    included: it is finite whenever the run got this far."""
-    return math.isfinite(_MIN(data, None)) and math.isfinite(_MAX(data, None))
-
-
-_MIN, _MAX = np.minimum.reduce, np.maximum.reduce
 
 
 def execute_chunk(job: Job, runs: list[tuple[int, dict]]) -> list[dict]:
@@ -255,12 +283,13 @@ def execute_chunk(job: Job, runs: list[tuple[int, dict]]) -> list[dict]:
     return rows
 
 
-def request(job: Job, params: dict, extra: tuple[str, ...] = ()) -> bytes:
+def request(job: Job, params: dict, extra: tuple[str, ...] = ()) -> tuple[bytes, Plan]:
     """A batch request: the run's ``simulate`` arguments (and ``extra`` ones of the batch, e.g.
-    ``--values FILE``), NUL-separated, length-prefixed."""
-    head, own = _command_parts(job, params, "-")
-    body = "\0".join(head[1:] + own + list(extra)).encode()
-    return struct.pack("<I", len(body)) + body
+    ``--values FILE``, used only if the run's plan needs the values; else ``--no-values``),
+    NUL-separated, length-prefixed; and the run's plan."""
+    plan, own = _plan(job, params, "-")
+    body = "\0".join(plan.head[1:] + own + (list(extra) if plan.values else ["--no-values"])).encode()
+    return struct.pack("<I", len(body)) + body, plan
 
 
 def _keep_freed_heap(_done: list = []) -> None:
@@ -382,11 +411,13 @@ class BatchMaster:
         slots = self._slots
         progress = [time.monotonic()]
         done = threading.Event()
+        plans: list = [None] * len(runs)
 
         def send(j):
             extra = ("--values", slots[j % WINDOW][1]) if slots else ()
+            req, plans[j] = request(job, runs[j][1], extra)
             try:
-                inp.write(request(job, runs[j][1], extra))
+                inp.write(req)
                 inp.flush()
             except (BrokenPipeError, OSError, ValueError):
                 pass   # the process died: the reader sees EOF
@@ -406,17 +437,20 @@ class BatchMaster:
             for j, (run_id, params) in enumerate(runs):
                 t = time.perf_counter()
                 tag = out.read(1)
-                if tag in (b"K", b"V"):
+                if tag in (b"K", b"V", b"M"):
                     ncols, nrows, n = struct.unpack("<IQI", _exact(out, 16))
-                    header = self._header(_exact(out, n), ncols)
-                    row = _row(run_id)
-                    if nrows == 0:
-                        row = {**row, "status": "failed", "error": "the master's CSV has no rows"}
-                    else:
-                        data = (self._read_columns(out, nrows, ncols) if tag == b"K"
-                                else self._mapped(slots[j % WINDOW], nrows, ncols))
-                        row = row_from_columns(job, row, params, header, data)
-                        del data
+                    raw = _exact(out, n + 32)
+                    header = self._header(raw[:n], ncols)
+                    col, _, value, when, m = struct.unpack_from("<IQddI", raw, n)
+                    native = struct.unpack(f"<{m}d", _exact(out, 8 * m)) if m else ()
+                    data = None
+                    if tag == b"K":
+                        data = self._read_columns(out, nrows, ncols)
+                    elif tag == b"V" and nrows and not col:
+                        data = self._mapped(slots[j % WINDOW], nrows, ncols)
+                    row = finish_row(_row(run_id), plans[j], nrows, (header[col], value, when) if col else None,
+                                     native, header, data)
+                    del data
                     if row["series"] is not None:   # views of a reused buffer: the row keeps copies
                         row["series"] = {h: np.array(v) for h, v in row["series"].items()}
                 elif tag == b"E":
