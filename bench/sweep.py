@@ -65,15 +65,30 @@ def scaled(spec, samples: int, stop: float):
     return validate(raw, SPEC)
 
 
+def _unrecorded(cmd: list[str]) -> list[str]:
+    """A run's command line recording nothing: ``--record none``, without the ``--metric``s
+    (which read recorded columns)."""
+    out, skip = [], False
+    for a in cmd:
+        if skip:
+            skip = False
+        elif a == "--metric":
+            skip = True
+        else:
+            out.append(a)
+    return out + ["--record", "none"]
+
+
 def step_cpu_s(spec, master: Path, tmp: Path, record: bool = False) -> float:
     """CPU seconds of one coupled step of the example's system (car + damper, zero-order hold),
     from the master's own summary of a 60 s run without recording (``record``: with the
-    sweep's recorded columns, for the breakdown); the best of 3."""
+    sweep's recorded columns and its metrics, for the breakdown); the best of 3."""
     s = scaled(spec, 1, 60.0)
     job = runner.Job.from_spec(s, str(master))
     best = float("inf")
     for _ in range(3):
-        cmd = runner.command(job, dict(s.runs())[0], Path("/dev/null")) + ([] if record else ["--record", "none"]) + ["--summary", str(tmp / "s.json")]
+        cmd = runner.command(job, dict(s.runs())[0], Path("/dev/null"))
+        cmd = (cmd if record else _unrecorded(cmd)) + ["--summary", str(tmp / "s.json")]
         subprocess.run(cmd, check=True, stdin=subprocess.DEVNULL, capture_output=True)
         j = json.loads((tmp / "s.json").read_text())
         best = min(best, j["cpu_s"] / j["steps"])
@@ -92,8 +107,8 @@ def batch_step_cpu_s(spec, master: Path, tmp: Path, runs: int = 5) -> tuple[floa
     reqs, kinds = b"", []
     for k in range(2 * (runs + 1)):
         rec = k % 2 == 1
-        args = runner.command(job, params, Path("-"))[1:] + ([] if rec else ["--record", "none"]) + \
-            ["--summary", str(tmp / f"b{k}.json")]
+        args = runner.command(job, params, Path("-"))[1:]
+        args = (args if rec else _unrecorded(args)) + ["--summary", str(tmp / f"b{k}.json")]
         body = "\0".join(args).encode()
         reqs += struct.pack("<I", len(body)) + body
         kinds.append(rec)

@@ -1,9 +1,11 @@
 """The sweep engine of another checkout against this one, side by side (docs/sweeps.md).
 
-    .venv/bin/python bench/sweep_ab.py OLD_TREE [--rounds 8] [--samples 600] [--stop 2] [--workers 2]
+    .venv/bin/python bench/sweep_ab.py OLD_TREE [--old-master OLD_TREE/target/release/fmu-master]
+                                       [--rounds 8] [--samples 600] [--stop 2] [--workers 2]
 
 ``OLD_TREE`` is a checkout of another commit (``git worktree add /tmp/old REV``); only its
-``python/`` is used: both engines run this tree's ``fmu-master`` and FMUs on this tree's example
+``python/`` is used, with ``--old-master`` where the batch protocol changed in between (default:
+this tree's ``fmu-master``). Both engines run this tree's FMUs on this tree's example
 spec (studies/sweeps/example.toml scaled as in bench/sweep.py: ``samples = 600``, 9000 runs of
 2 s), each sweep in its own process on a fresh LocalCluster, the two trees alternating (ABBA
 order) for ``--rounds`` rounds. Each sweep is rated against the physics limit measured right
@@ -25,7 +27,7 @@ from pathlib import Path
 import common as C
 
 ONE = r"""
-import copy, json, sys, tempfile
+import copy, json, os, sys, tempfile
 from pathlib import Path
 from mrfmu.sweeps import engine
 from mrfmu.sweeps.spec import load, validate
@@ -40,7 +42,7 @@ def main():
     spec = validate(raw, path)
     with engine.dask_client({workers}, None) as client:
         client.run(warm_up)
-        s = engine.run(spec, Path(tempfile.mkdtemp()) / "o", master={master!r}, client=client,
+        s = engine.run(spec, Path(tempfile.mkdtemp()) / "o", master=os.environ["FMU_MASTER"], client=client,
                        chunk={chunk}, progress=False, log=lambda m: None)
     print(json.dumps({{"engine": engine.__file__, "runs": s["executed"], "wall_s": s["wall_s"]}}))
 
@@ -51,6 +53,7 @@ if __name__ == "__main__":
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("old", type=Path)
+    ap.add_argument("--old-master", type=Path, help="the old tree's fmu-master (default: this tree's)")
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--samples", type=int, default=600)
     ap.add_argument("--stop", type=float, default=2.0)
@@ -65,15 +68,15 @@ def main() -> int:
     steps = round(a.stop / 1e-3)
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-ab-"))
     script = tmp / "one.py"
-    script.write_text(ONE.format(spec=str(B.SPEC), samples=a.samples, stop=a.stop, workers=a.workers,
-                                 master=str(C.MASTER), chunk=chunk))
+    script.write_text(ONE.format(spec=str(B.SPEC), samples=a.samples, stop=a.stop, workers=a.workers, chunk=chunk))
+    old_master = (a.old_master or C.MASTER).resolve()
     res: dict[str, list[float]] = {"old": [], "new": []}
     for r in range(a.rounds):
         for name in ("old", "new") if r % 2 == 0 else ("new", "old"):
             step = B.step_cpu_s(load(B.SPEC), C.MASTER, tmp)
             env = {**os.environ, "FMU_MASTER": str(C.MASTER)}
             if name == "old":
-                env["PYTHONPATH"] = str(old)
+                env["PYTHONPATH"], env["FMU_MASTER"] = str(old), str(old_master)
             p = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, cwd=C.REPO)
             if p.returncode:
                 sys.exit(p.stderr[-3000:])
@@ -86,7 +89,7 @@ def main() -> int:
             C.progress(f"sweep A/B round {r + 1}: {name}: {s['runs'] / s['wall_s']:.0f} runs/s, physics "
                        f"{step * 1e9:.1f} ns per step just before, wall / limit x{ratio:.2f}")
     paired = [n / o for n, o in zip(res["new"], res["old"])]
-    out = {"old": str(a.old), "samples": a.samples, "stop": a.stop, "workers": a.workers, "chunk": chunk,
+    out = {"old": str(a.old), "old_master": str(old_master), "samples": a.samples, "stop": a.stop, "workers": a.workers, "chunk": chunk,
            "wall_over_limit": res, "paired_new_over_old": paired,
            "median": {k: statistics.median(v) for k, v in res.items()}, "paired_median": statistics.median(paired)}
     C.progress(f"sweep A/B: wall / limit, median old x{out['median']['old']:.3f} ({min(res['old']):.2f}-"

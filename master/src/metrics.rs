@@ -96,12 +96,29 @@ pub struct NonFinite {
 /// first bad column, then its first bad row); `None` if every value is finite.
 pub fn check(traj: &Trajectory) -> Option<NonFinite> {
     let w = traj.columns.len();
-    if w < 2 || traj.data.iter().all(|x| x.is_finite()) {
+    if w < 2 || all_finite(&traj.data) {
         return None;
     }
     (1..w).find_map(|j| {
         traj.data.chunks_exact(w).enumerate().find(|(_, r)| !r[j].is_finite()).map(|(row, r)| NonFinite { column: j, row, value: r[j], time: r[0] })
     })
+}
+
+/// Every value finite: `x - x` is +0 for a finite `x` and NaN for an infinity or a NaN, so the
+/// sum of them all is 0 exactly when every value is finite (no sum of zeros can overflow).
+/// Eight independent sums, which the compiler vectorises (`all(is_finite)` is a branch per
+/// value: 7 instructions per value against about 1.5, callgrind).
+fn all_finite(xs: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let chunks = xs.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            acc[k] += c[k] - c[k];
+        }
+    }
+    let tail: f64 = rest.iter().map(|x| x - x).sum();
+    acc.iter().sum::<f64>() + tail == 0.0
 }
 
 /// One recorded column of a row-major trajectory, read in place.
@@ -283,6 +300,17 @@ mod tests {
         assert_eq!((bad.column, bad.row, bad.time), (1, 2, 1.0));
         assert!(bad.value.is_nan());
         assert_eq!(check(&traj(&[1e308, -1e308])), None); // huge but finite
+        // every position of a bad value in and after the blocks of 8
+        for n in [1usize, 7, 8, 9, 16, 17, 40] {
+            for k in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut x = vec![f64::MAX; n];
+                    x[k] = bad;
+                    assert!(!all_finite(&x), "n {n}, bad at {k}");
+                }
+            }
+            assert!(all_finite(&vec![-f64::MAX; n]) && all_finite(&vec![5e-324; n]));
+        }
     }
 
     #[test]

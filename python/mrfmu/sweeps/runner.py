@@ -1,4 +1,4 @@
-"""Sweep runs on ``fmu-master``, their recorded columns turned into metrics.
+"""Sweep runs on ``fmu-master``, each turned into a row of metrics.
 
 :func:`execute_chunk` is what a Dask task (or the serial loop) calls: it runs each
 ``(run_id, params)`` of the chunk with the same :class:`Job` and returns one row per run. A run
@@ -11,15 +11,19 @@ Two paths give the same rows, bit for bit (tests/python/test_sweep.py):
 
 * **batch** (the default): one long-lived ``fmu-master batch`` per worker thread
   (:class:`BatchMaster`) loads each system once; each run is a request with the arguments of a
-  ``simulate`` and comes back as the recorded columns in binary ``float64``, column by column
-  (the values the CSV holds, without printing and parsing them), on fresh FMU instances. If that process dies (a
-  crash inside an FMU, a timeout), the chunk's unanswered runs are retried one per process and
-  their rows marked ``retried``;
+  ``simulate``, on fresh FMU instances, and its answer carries the master's check for
+  non-finite values and the master's metrics (``--metric``), plus, only when this process needs
+  them (a kept series, a metric of numpy's), the recorded columns in binary ``float64``, column
+  by column (the values the CSV holds, without printing and parsing them). If that process dies
+  (a crash inside an FMU, a timeout), the chunk's unanswered runs are retried one per process
+  and their rows marked ``retried``;
 * **per process** (``Job.batch = False``, ``python -m mrfmu.sweeps --per-process``): one
-  ``fmu-master simulate`` per run writing CSV to a pipe, the reference the tests compare to.
+  ``fmu-master simulate`` per run writing CSV to a pipe and its check and metrics to stderr
+  (``--metrics -``), the reference the tests compare to.
 
-Either way the metrics are computed here, by :func:`row_from_columns`, from the same float64
-columns: one implementation of each metric (python/mrfmu/sweeps/metrics.py).
+Either way :func:`finish_row` makes the row, from the same check, the same master's metrics and
+the same float64 columns: one implementation of each metric (python/mrfmu/sweeps/metrics.py
+lists them: the simple ones in master/src/metrics.rs, the ride study's in numpy).
 """
 from __future__ import annotations
 
