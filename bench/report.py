@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import datetime
 import json
+import statistics
 import os
 import platform
 import subprocess
@@ -349,8 +350,11 @@ def main() -> None:
                           key=lambda y: y["wall_over_limit"])
             best[k] = same[len(same) // 2]
         for name, v in sw.get("repeats", {}).items():
+            st = sw.get("steady_repeats", {}).get(name, [])
             summary.append(f"sweeps, {name}: wall / limit over {len(v)} repeats (each against the physics measured "
-                           f"just before it): median {sorted(v)[len(v) // 2]:.2f}x, {min(v):.2f}x to {max(v):.2f}x")
+                           f"just before and after it): median {statistics.median(v):.2f}x, {min(v):.2f}x to {max(v):.2f}x"
+                           + (f"; the {len(st)} with the physics steady to {sw['steady_drift'] * 100:.0f} %: median "
+                              f"{statistics.median(st):.2f}x, {min(st):.2f}x to {max(st):.2f}x" if st else ""))
         for stop in sorted({k[0] for k in best}):
             pp, bt = best.get((stop, "per-process")), best.get((stop, "batch"))
             if pp and bt:

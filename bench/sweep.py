@@ -6,19 +6,21 @@ the bump, 6 metrics of 4 recorded columns) scaled up, on Dask LocalClusters of 1
 
 * **per process** (``--per-process``, the path before issue 22): one ``fmu-master simulate`` per
   run writing CSV to a pipe, parsed in Python; 8 runs per task (the CLI's default);
-* **batch** (the default): one long-lived ``fmu-master batch`` per worker, binary columns;
-  ``CHUNK`` runs per task.
+* **batch** (the default): one long-lived ``fmu-master batch`` per worker, the metrics computed
+  by the master (no columns sent back); ``CHUNK`` runs per task.
 
 For runs of 2 s (``samples = 600``: 9000 runs; 900 runs too, for the memory) and of 60 s
 (``samples = 20``: 300 runs). The **physics limit** is steps per run x CPU time of one coupled
 step (``fmu-master simulate --record none --summary``: the stepping loop's thread CPU time over
-a 60 s run, the best of 3), divided by the workers. It is measured again right before every
-row and that row is rated against it: on a shared host the speed of the same code drifts by
-tens of percent within minutes, so a limit taken once at the start rates later rows against a
-different machine (the recorded references too: ``simulate`` recording, best of 3, and the warm
-batch master recording, best of 3). The batch
-path on 2 workers, the row of the targets, is measured ``REPEATS`` times; the median and the
-range of its wall / limit are printed and saved (``repeats``).
+a 60 s run, the best of 3), divided by the workers. It is measured again right before and right
+after every row, and the row is rated against the mean of the two: on a shared host the speed
+of the same code drifts by tens of percent within minutes (and at times flips by 2x within
+seconds), so a limit taken once at the start rates later rows against a different machine (the
+recorded references are measured before each row too: ``simulate`` recording, best of 3, and
+the warm batch master recording, best of 3). The batch path on 2 workers, the row of the
+targets, is measured ``REPEATS`` times; the median and the range of its wall / limit are
+printed and saved (``repeats``), and the same for the repeats whose physics before and after
+agree to ``STEADY`` (``steady_repeats``): the ones whose machine did not change under them.
 
 Each worker imports the engine before the measurement starts (``_warm_up``, its CPU reported
 apart); the batch master's start is measured, on the worker's first task.
@@ -41,6 +43,7 @@ import copy
 import json
 import os
 import shutil
+import statistics
 import struct
 import subprocess
 import sys
@@ -55,7 +58,9 @@ from mrfmu.sweeps.spec import load, validate
 
 SPEC = C.REPO / "studies" / "sweeps" / "example.toml"
 CHUNK = 250
-REPEATS = 5
+REPEATS = 7
+#: a row whose physics measured before and after it differ by at most this is "steady"
+STEADY = 0.10
 
 
 def scaled(spec, samples: int, stop: float):
@@ -222,7 +227,18 @@ def main() -> int:
                     now, now_rec = step_cpu_s(base, master, tmp), step_cpu_s(base, master, tmp, record=True)
                     now_warm = batch_step_cpu_s(base, master, tmp, runs=3)[1]
                     row = measure(spec, master, o, w, pp, chunk, steps * now, steps * now_rec, steps * now_warm)
-                    rows.append({**row, "step_cpu_s": now, "recorded_step_cpu_s": now_rec,
+                    # ... and just after it: a row whose two measurements differ ran on a host
+                    # whose speed changed meanwhile; the ratios are taken on their mean
+                    after = step_cpu_s(base, master, tmp)
+                    mean = (now + after) / 2
+                    row = {**row, "step_cpu_s": now, "step_cpu_s_after": after, "physics_drift": abs(after - now) / mean,
+                           "wall_over_limit_before": row["wall_over_limit"],
+                           "wall_over_limit": row["wall_over_limit"] * now / mean,
+                           "cpu_over_physics": row["cpu_over_physics"] * now / mean,
+                           "limit_runs_per_s": w / (steps * mean), "physics_s_per_run": steps * mean}
+                    C.progress(f"    physics {now * 1e9:.1f} ns per step before, {after * 1e9:.1f} after (drift "
+                               f"{row['physics_drift'] * 100:.0f} %): wall / limit x{row['wall_over_limit']:.2f} on their mean")
+                    rows.append({**row, "recorded_step_cpu_s": now_rec,
                                  "batch_recorded_step_cpu_s": now_warm, "repeat": k, "repeats": reps})
                     outs.append(o)
             ref = (outs[0] / "results.parquet").read_bytes()
@@ -237,14 +253,20 @@ def main() -> int:
         engine.run(ts, tmp / "ts", master=master, serial=True, progress=False, log=lambda m: None)
         files = list((tmp / "ts" / "timeseries").glob("*.parquet"))
         ts_bytes = sum(f.stat().st_size for f in files) / len(files)
-        spread = {}
+        spread, steady = {}, {}
         for x in rows:
             if x["repeats"] > 1:
-                spread.setdefault(f"{x['runs']} x {x['stop']:g} s, {x['path']}, {x['workers']} workers", []).append(x["wall_over_limit"])
+                key = f"{x['runs']} x {x['stop']:g} s, {x['path']}, {x['workers']} workers"
+                spread.setdefault(key, []).append(x["wall_over_limit"])
+                if x["physics_drift"] <= STEADY:
+                    steady.setdefault(key, []).append(x["wall_over_limit"])
         for k, v in spread.items():
-            C.progress(f"sweep: {k}: wall / limit over {len(v)} repeats: median x{sorted(v)[len(v) // 2]:.2f}, "
-                       f"x{min(v):.2f} to x{max(v):.2f}")
-        out = {"spec": str(SPEC.relative_to(C.REPO)), "step_cpu_s": step, "repeats": spread, "recorded_step_cpu_s": recorded,
+            st = steady.get(k, [])
+            C.progress(f"sweep: {k}: wall / limit over {len(v)} repeats: median x{statistics.median(v):.2f}, "
+                       f"x{min(v):.2f} to x{max(v):.2f}; the {len(st)} with the physics steady to {STEADY * 100:.0f} % "
+                       + (f"around them: median x{statistics.median(st):.2f}, x{min(st):.2f} to x{max(st):.2f}" if st else "around them: none"))
+        out = {"spec": str(SPEC.relative_to(C.REPO)), "step_cpu_s": step, "repeats": spread, "steady_repeats": steady,
+               "steady_drift": STEADY, "recorded_step_cpu_s": recorded,
                "batch_step_cpu_s": warm, "batch_recorded_step_cpu_s": warm_recorded, "columns_recorded": len(base.record),
                "metrics": len(base.metrics), "rows": rows, "parquet_bytes_per_run": size,
                "timeseries_bytes_per_run": ts_bytes, "timeseries_columns": len(ts.record) + 1,

@@ -10,7 +10,8 @@ spec (studies/sweeps/example.toml scaled as in bench/sweep.py: ``samples = 600``
 2 s), each sweep in its own process on a fresh LocalCluster, the two trees alternating (ABBA
 order) for ``--rounds`` rounds. Each sweep is rated against the physics limit measured right
 before it (bench/sweep.py's ``step_cpu_s``), because the speed of a shared host drifts within
-minutes; the paired ratio new / old of each round is the figure to read. Writes
+minutes (and right after it: the ratio is on the mean of the two, and their difference is
+saved as ``physics_drift``); the paired ratio new / old of each round is the figure to read. Writes
 out/bench/sweep_ab.json; nothing is asserted.
 """
 from __future__ import annotations
@@ -71,6 +72,7 @@ def main() -> int:
     script.write_text(ONE.format(spec=str(B.SPEC), samples=a.samples, stop=a.stop, workers=a.workers, chunk=chunk))
     old_master = (a.old_master or C.MASTER).resolve()
     res: dict[str, list[float]] = {"old": [], "new": []}
+    drift: dict[str, list[float]] = {"old": [], "new": []}
     for r in range(a.rounds):
         for name in ("old", "new") if r % 2 == 0 else ("new", "old"):
             step = B.step_cpu_s(load(B.SPEC), C.MASTER, tmp)
@@ -84,13 +86,17 @@ def main() -> int:
             expected = str(old) if name == "old" else str(C.REPO / "python")
             if not s["engine"].startswith(expected):
                 sys.exit(f"the {name} sweep imported {s['engine']}, not the engine under {expected}")
-            ratio = s["wall_s"] / (s["runs"] * steps * step / a.workers)
+            after = B.step_cpu_s(load(B.SPEC), C.MASTER, tmp)
+            mean = (step + after) / 2
+            ratio = s["wall_s"] / (s["runs"] * steps * mean / a.workers)
             res[name].append(ratio)
+            drift[name].append(abs(after - step) / mean)
             C.progress(f"sweep A/B round {r + 1}: {name}: {s['runs'] / s['wall_s']:.0f} runs/s, physics "
-                       f"{step * 1e9:.1f} ns per step just before, wall / limit x{ratio:.2f}")
+                       f"{step * 1e9:.1f} ns per step just before, {after * 1e9:.1f} just after, wall / limit on "
+                       f"their mean x{ratio:.2f}")
     paired = [n / o for n, o in zip(res["new"], res["old"])]
     out = {"old": str(a.old), "old_master": str(old_master), "samples": a.samples, "stop": a.stop, "workers": a.workers, "chunk": chunk,
-           "wall_over_limit": res, "paired_new_over_old": paired,
+           "wall_over_limit": res, "physics_drift": drift, "paired_new_over_old": paired,
            "median": {k: statistics.median(v) for k, v in res.items()}, "paired_median": statistics.median(paired)}
     C.progress(f"sweep A/B: wall / limit, median old x{out['median']['old']:.3f} ({min(res['old']):.2f}-"
                f"{max(res['old']):.2f}), new x{out['median']['new']:.3f} ({min(res['new']):.2f}-{max(res['new']):.2f}); "
