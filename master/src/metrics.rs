@@ -50,14 +50,21 @@ impl std::str::FromStr for Metric {
     fn from_str(s: &str) -> Result<Self, Error> {
         let bad = |why: String| err(format!("--metric `{s}`: {why} (expected NAME=KIND:COMP.VAR[:OPTION=VALUE], kinds {KINDS})"));
         let (name, rest) = s.split_once('=').ok_or_else(|| bad("no `=`".into()))?;
-        let mut parts = rest.split(':');
-        let kind = parts.next().unwrap_or("");
-        let column = parts.next().ok_or_else(|| bad("no column".into()))?;
+        let (kind, mut column) = rest.split_once(':').ok_or_else(|| bad("no column".into()))?;
+        // the options are the trailing `:KEY=VALUE`s (a variable name may hold a `:`)
+        let mut options = Vec::new();
+        while let Some((head, last)) = column.rsplit_once(':') {
+            if !last.contains('=') {
+                break;
+            }
+            options.insert(0, last);
+            column = head;
+        }
         if name.is_empty() || column.is_empty() {
             return Err(bad("an empty name or column".into()));
         }
         let mut tolerance = None;
-        for opt in parts {
+        for opt in options {
             match opt.split_once('=') {
                 Some(("tolerance", v)) if kind == "settling_time" => {
                     let t: f64 = v.parse().map_err(|_| bad(format!("tolerance `{v}` is not a number")))?;
@@ -328,6 +335,8 @@ mod tests {
         }
         let m: Metric = "s=settling_time:car.z_b:tolerance=0.05".parse().unwrap();
         assert_eq!(m, Metric { name: "s".into(), kind: Kind::SettlingTime { tolerance: 0.05 }, column: "car.z_b".into() });
+        let m: Metric = "p=peak:a.b:c".parse().unwrap(); // a `:` in the variable's name
+        assert_eq!((m.kind, m.column.as_str()), (Kind::Peak, "a.b:c"));
         let mut out = vec![];
         let e = evaluate(&traj(&[1.0]), &["m=peak:b.y".parse().unwrap()], &mut out).unwrap_err().0;
         assert!(e.contains("b.y is not recorded"), "{e}");

@@ -647,7 +647,8 @@ def test_cases_and_filtered_series_are_the_same_on_both_paths(tmp_path, master):
         "parameters": {"car.road": 0, "road.kind": 5, "road.iso_class": 3, "road.speed": 20.0},
         "grid": {"road.seed": [1, 2]},
         "metrics": {"a_w": {"kind": "rms_wk", "column": "car.a_b", "warmup": 0.2},
-                    "p_coil": {"kind": "mean", "column": "damper.P_coil", "warmup": 0.2}},
+                    "p_coil": {"kind": "mean", "column": "damper.P_coil", "warmup": 0.2},
+                    "p_coil_peak": {"kind": "peak", "column": "damper.P_coil"}},
         "output": {"record": ["car.z_b", "road.z_r"], "timeseries": [{"road.seed": 1}]},
     }
     spec = _write(tmp_path, raw)
@@ -656,6 +657,11 @@ def test_cases_and_filtered_series_are_the_same_on_both_paths(tmp_path, master):
     got, want = _files(outs["batch"][1]), _files(outs["per-process"][1])
     assert len(got) == 1 + 3      # results and the series of the three seed-1 runs
     assert got == want
+    # the master's metric of a column the passive case does not have is null, numpy's too
+    rows = pq.read_table(outs["batch"][1] / "results.parquet").to_pylist()
+    by_case = {r["case"]: r for r in rows}
+    assert by_case["passive"]["p_coil_peak"] is None and by_case["passive"]["p_coil"] is None
+    assert by_case["MR 1 V"]["p_coil_peak"] >= by_case["MR 1 V"]["p_coil"] > 0   # 1 V held: u^2 / R
 
 
 def test_the_default_chunk_gives_about_64_tasks_of_8_to_250_runs():
