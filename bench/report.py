@@ -355,11 +355,18 @@ def main() -> None:
                            f"just before and after it): median {statistics.median(v):.2f}x, {min(v):.2f}x to {max(v):.2f}x"
                            + (f"; the {len(st)} with the physics steady to {sw['steady_drift'] * 100:.0f} %: median "
                               f"{statistics.median(st):.2f}x, {min(st):.2f}x to {max(st):.2f}x" if st else ""))
+            ins = sw.get("in_sweep_repeats", {}).get(name, [])
+            if ins:
+                summary.append(f"sweeps, {name}: wall / the limit measured in the sweep itself (its masters' stepping "
+                               f"loops over the recording factor): median {statistics.median(ins):.2f}x, "
+                               f"{min(ins):.2f}x to {max(ins):.2f}x")
         for stop in sorted({k[0] for k in best}):
             pp, bt = best.get((stop, "per-process")), best.get((stop, "batch"))
             if pp and bt:
+                ins = (f", {bt['wall_over_in_sweep_limit']:.2f}x the limit measured in the sweep"
+                       if "wall_over_in_sweep_limit" in bt else "")
                 summary.append(f"sweeps, {stop:g} s runs on 2 workers: {pp['runs_per_s']:.1f} -> {bt['runs_per_s']:.1f} runs/s "
-                               f"(batch path: {bt['wall_over_limit']:.2f}x the limit in wall time, target "
+                               f"(batch path: {bt['wall_over_limit']:.2f}x the limit in wall time{ins}, target "
                                f"{2.0 if stop < 10 else 1.2:g}x), CPU {pp['cpu_over_physics']:.1f}x -> {bt['cpu_over_physics']:.2f}x the physics")
         L.append("")
 

@@ -22,6 +22,15 @@ targets, is measured ``REPEATS`` times; the median and the range of its wall / l
 printed and saved (``repeats``), and the same for the repeats whose physics before and after
 agree to ``STEADY`` (``steady_repeats``): the ones whose machine did not change under them.
 
+That is not enough on a host whose speed flips within seconds: a 3 s sweep may run in another
+speed than the 50 ms probes around it. So each batch row is also rated against **the physics
+measured in the sweep itself**: every batch answer carries the CPU time of that run's stepping
+loop (recording the sweep's columns), the workers sum them (``runner.STEPPING``), and the
+unrecorded limit follows through the recorded / unrecorded ratio of the warm batch master
+measured before the rows (``wall_over_in_sweep_limit``, with the median of those ratios over the
+whole run: ``recording_factor``; ``wall_over_in_sweep_recorded`` without it): the same machine
+as the sweep's, whatever it did meanwhile.
+
 Each worker imports the engine before the measurement starts (``_warm_up``, its CPU reported
 apart); the batch master's start is measured, on the worker's first task.
 The machine may be shared: besides wall-clock runs/s, every row has the CPU time per run of
@@ -156,12 +165,22 @@ def _warm_up():
     import mrfmu.sweeps.metrics  # noqa: F401
 
 
+def _stepping(reset: bool = False) -> dict:
+    """This worker's batch masters' stepping loops so far (``runner.STEPPING``: runs, CPU s);
+    ``reset``: start counting afresh."""
+    s = dict(runner.STEPPING)
+    if reset:
+        runner.STEPPING.update(runs=0, cpu_s=0.0)
+    return s
+
+
 def measure(spec, master: Path, out: Path, workers: int, per_process: bool, chunk: int, physics_s: float,
-            recorded_s: float, warm_recorded_s: float) -> dict:
+            recorded_s: float, warm_recorded_s: float, recording_factor: float) -> dict:
     load0 = os.getloadavg()[0]
     with engine.dask_client(workers, None) as client:   # the engine's own LocalCluster
         start = client.run(_worker_usage)
         client.run(_warm_up)
+        client.run(_stepping, True)
         before = client.run(_worker_usage)
         warm = sum(before[w][0] - start[w][0] for w in before)
         client_cpu = time.process_time()
@@ -169,6 +188,7 @@ def measure(spec, master: Path, out: Path, workers: int, per_process: bool, chun
                        progress=False, log=lambda m: None)
         client_cpu = time.process_time() - client_cpu
         after = client.run(_worker_usage)
+        stepping = list(client.run(_stepping).values())
     cpu = sum(after[w][0] - before[w][0] for w in after)
     n = s["executed"]
     cpu_run = cpu / n
@@ -184,11 +204,24 @@ def measure(spec, master: Path, out: Path, workers: int, per_process: bool, chun
            "master_peak_rss_mib": (max(a[2] for a in after.values()) / 1024) or None,
            "failed": s["failed"], "retried_per_process": s["retried_per_process"],
            "load_before": load0, "load_after": os.getloadavg()[0]}
+    # the physics as the machine ran it during this sweep: the CPU time of the masters' own
+    # stepping loops (recording the sweep's columns), and the unrecorded limit from it through
+    # the warm batch master's recorded / unrecorded ratio measured just before
+    steps = round((spec.stop - spec.start) / spec.step)
+    looped = sum(x["runs"] for x in stepping)
+    if looped:
+        in_step = sum(x["cpu_s"] for x in stepping) / (looped * steps)
+        over_rec = s["wall_s"] / (n * steps * in_step / workers)
+        row.update(in_sweep_recorded_step_cpu_s=in_step, recording_factor=recording_factor,
+                   wall_over_in_sweep_recorded=over_rec)
     C.progress(f"  {row['path']:11s} {workers} worker(s), {n} runs of {spec.stop:g} s: {row['runs_per_s']:8.1f} runs/s "
                f"(limit {limit:8.1f}, x{row['wall_over_limit']:.2f}); CPU {cpu_run * 1e3:.3f} ms/run = "
                f"x{row['cpu_over_physics']:.2f} the physics, x{row['cpu_over_recorded_physics']:.2f} recorded, "
                f"x{row['cpu_over_warm_recorded_physics']:.2f} recorded in a warm batch master; worker peak {row['worker_peak_rss_mib']:.0f} MiB; "
                f"load {load0:.1f}->{row['load_after']:.1f}")
+    if looped:
+        C.progress(f"    in the sweep: {in_step * 1e9:.1f} ns per recorded step (the masters' loops): wall x{over_rec:.2f} "
+                   f"that (recording x{recording_factor:.3f} in the warm batch master just before)")
     return row
 
 
@@ -225,8 +258,9 @@ def main() -> int:
                     # the machine's speed drifts (on a shared host, by tens of percent within
                     # minutes): each row's limit is the physics measured just before it
                     now, now_rec = step_cpu_s(base, master, tmp), step_cpu_s(base, master, tmp, record=True)
-                    now_warm = batch_step_cpu_s(base, master, tmp, runs=3)[1]
-                    row = measure(spec, master, o, w, pp, chunk, steps * now, steps * now_rec, steps * now_warm)
+                    now_warm_none, now_warm = batch_step_cpu_s(base, master, tmp, runs=3)
+                    row = measure(spec, master, o, w, pp, chunk, steps * now, steps * now_rec, steps * now_warm,
+                                  now_warm / now_warm_none)
                     # ... and just after it: a row whose two measurements differ ran on a host
                     # whose speed changed meanwhile; the ratios are taken on their mean
                     after = step_cpu_s(base, master, tmp)
@@ -253,19 +287,34 @@ def main() -> int:
         engine.run(ts, tmp / "ts", master=master, serial=True, progress=False, log=lambda m: None)
         files = list((tmp / "ts" / "timeseries").glob("*.parquet"))
         ts_bytes = sum(f.stat().st_size for f in files) / len(files)
-        spread, steady = {}, {}
+        # the recording factor is a property of the code, measured before every row on a host
+        # whose speed moves: the median of all its measurements rates every row alike
+        factor = statistics.median([warm_recorded / warm] + [x["recording_factor"] for x in rows if "recording_factor" in x])
+        for x in rows:
+            if "wall_over_in_sweep_recorded" in x:
+                x["wall_over_in_sweep_limit"] = x["wall_over_in_sweep_recorded"] * factor
+        C.progress(f"sweep: recording factor (recorded / unrecorded step in a warm batch master), the median of "
+                   f"{sum('recording_factor' in x for x in rows) + 1} measurements: x{factor:.3f}")
+        spread, steady, in_sweep = {}, {}, {}
         for x in rows:
             if x["repeats"] > 1:
                 key = f"{x['runs']} x {x['stop']:g} s, {x['path']}, {x['workers']} workers"
                 spread.setdefault(key, []).append(x["wall_over_limit"])
                 if x["physics_drift"] <= STEADY:
                     steady.setdefault(key, []).append(x["wall_over_limit"])
+                if "wall_over_in_sweep_limit" in x:
+                    in_sweep.setdefault(key, []).append(x["wall_over_in_sweep_limit"])
         for k, v in spread.items():
             st = steady.get(k, [])
             C.progress(f"sweep: {k}: wall / limit over {len(v)} repeats: median x{statistics.median(v):.2f}, "
                        f"x{min(v):.2f} to x{max(v):.2f}; the {len(st)} with the physics steady to {STEADY * 100:.0f} % "
                        + (f"around them: median x{statistics.median(st):.2f}, x{min(st):.2f} to x{max(st):.2f}" if st else "around them: none"))
-        out = {"spec": str(SPEC.relative_to(C.REPO)), "step_cpu_s": step, "repeats": spread, "steady_repeats": steady,
+            if k in in_sweep:
+                v = in_sweep[k]
+                C.progress(f"sweep: {k}: wall / the limit measured in the sweep (its masters' loops, over the recording "
+                           f"factor): median x{statistics.median(v):.2f}, x{min(v):.2f} to x{max(v):.2f}")
+        out = {"spec": str(SPEC.relative_to(C.REPO)), "step_cpu_s": step, "repeats": spread, "steady_repeats": steady, "in_sweep_repeats": in_sweep,
+               "recording_factor": factor,
                "steady_drift": STEADY, "recorded_step_cpu_s": recorded,
                "batch_step_cpu_s": warm, "batch_recorded_step_cpu_s": warm_recorded, "columns_recorded": len(base.record),
                "metrics": len(base.metrics), "rows": rows, "parquet_bytes_per_run": size,

@@ -81,8 +81,10 @@ BATCH (the sweep engine, scripts/sweeps/runner.py):
     answer:   b'K', u32 columns, u64 rows, u32 n, then n bytes: per column u32 length + UTF-8
               name; then the check: u32 0 if every recorded value is finite, else the index
               of the first column holding a non-finite value (time is 0), u64 its row, f64
-              the value, f64 the time (zeros if finite); then u32 m and the m metrics (f64,
-              in --metric order; none if a value is non-finite); then columns x rows f64
+              the value, f64 the time (zeros if finite); then f64 the CPU seconds of the
+              run's stepping loop (its thread's, as --summary's cpu_s: what the sweep bench
+              rates a sweep against); then u32 m and the m metrics (f64, in --metric order;
+              none if a value is non-finite); then columns x rows f64
               (little-endian, column by column: all rows of the first column (time), then
               of the second, ...: the values the CSV would hold, exactly);
               or b'E', u32 length, UTF-8 text: what `simulate` would have printed on stderr
@@ -486,6 +488,7 @@ fn encode_run(run: &Run, with_values: bool, head: &mut Vec<u8>, body: &mut Vec<u
     head.extend_from_slice(&(b.row as u64).to_le_bytes());
     head.extend_from_slice(&b.value.to_le_bytes());
     head.extend_from_slice(&b.time.to_le_bytes());
+    head.extend_from_slice(&traj.cpu.to_le_bytes());
     head.extend_from_slice(&(run.metrics.len() as u32).to_le_bytes());
     for v in &run.metrics {
         head.extend_from_slice(&v.to_le_bytes());

@@ -86,6 +86,8 @@ impl Reader<'_> {
         assert!(names.0.is_empty(), "the names block has {} bytes left", names.0.len());
         let (bad, row, value, time) = (self.u32(), self.u64(), self.f64(), self.f64());
         assert_eq!((bad, row, value, time), (0, 0, 0.0, 0.0), "every value finite");
+        let cpu = self.f64();
+        assert!(cpu > 0.0 && cpu < 60.0, "the stepping loop's CPU time: {cpu} s");
         let m = self.u32() as usize;
         let metrics = (0..m).map(|_| self.f64()).collect();
         (tag, cols, nrows, metrics)

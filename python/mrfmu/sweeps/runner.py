@@ -313,6 +313,11 @@ def _keep_freed_heap(_done: list = []) -> None:
         pass
 
 
+#: what this process's batch masters report of their stepping loops (runs answered, their
+#: loops' CPU seconds): bench/sweep.py rates a sweep against the physics measured in it, on the
+#: machine as it was during the sweep; nothing here reads it
+STEPPING = {"runs": 0, "cpu_s": 0.0}
+
 #: requests of a chunk outstanding at a time (and values files of a batch master)
 WINDOW = 3
 #: where the values files live: a RAM file system (Linux), else the answers carry the values
@@ -443,9 +448,11 @@ class BatchMaster:
                 tag = out.read(1)
                 if tag in (b"K", b"V", b"M"):
                     ncols, nrows, n = struct.unpack("<IQI", _exact(out, 16))
-                    raw = _exact(out, n + 32)
+                    raw = _exact(out, n + 40)
                     header = self._header(raw[:n], ncols)
-                    col, _, value, when, m = struct.unpack_from("<IQddI", raw, n)
+                    col, _, value, when, cpu, m = struct.unpack_from("<IQdddI", raw, n)
+                    STEPPING["runs"] += 1
+                    STEPPING["cpu_s"] += cpu
                     native = struct.unpack(f"<{m}d", _exact(out, 8 * m)) if m else ()
                     data = None
                     if tag == b"K":
