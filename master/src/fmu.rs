@@ -373,6 +373,15 @@ impl Slave {
         debug_assert_eq!(vr.len(), out.len());
         check(unsafe { (self.api().fmi2GetReal)(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }, "fmi2GetReal", &self.name)
     }
+    /// [`Slave::get_real`] writing the `vr.len()` values at `out`.
+    ///
+    /// # Safety
+    /// `out` is valid for writes of `vr.len()` `f64`s (it may point to uninitialized memory, e.g.
+    /// a `Vec`'s spare capacity: the FMU writes every value before `fmi2OK`/`fmi2Warning`).
+    #[inline]
+    pub unsafe fn get_real_into(&self, vr: &[u32], out: *mut f64) -> Result<(), Error> {
+        check(unsafe { (self.api().fmi2GetReal)(self.c, vr.as_ptr(), vr.len(), out) }, "fmi2GetReal", &self.name)
+    }
     #[inline]
     pub fn set_real_input_derivatives(&self, vr: &[u32], order: &[i32], values: &[f64]) -> Result<(), Error> {
         check(unsafe { (self.api().fmi2SetRealInputDerivatives)(self.c, vr.as_ptr(), vr.len(), order.as_ptr(), values.as_ptr()) }, "fmi2SetRealInputDerivatives", &self.name)

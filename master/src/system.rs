@@ -441,6 +441,12 @@ impl System {
         // the record groups (one fmi2GetReal of all recorded variables per component) of
         // each cluster, in component order
         let groups_of: Vec<Vec<usize>> = self.clusters.iter().map(|(comps, _)| (0..groups.len()).filter(|&g| comps.contains(&groups[g].comp)).collect()).collect();
+        // Sequential rows: when the groups, visited cluster by cluster as the loop does, hold
+        // the columns 1, 2, ... in order (the usual case: one component's outputs), each row is
+        // appended in place (time, then each group's values written by its fmi2GetReal straight
+        // into the buffer's reserved end) instead of zero-filled and scattered into: no memset
+        // call and no copy per row. The same values in the same places either way.
+        let sequential = recording && groups_of.iter().flatten().flat_map(|&g| groups[g].cols.iter().copied()).eq(1..width);
         let wall = Instant::now();
         let cpu = crate::bench::thread_cpu_s();
         for n in 0..=n_steps {
@@ -448,8 +454,13 @@ impl System {
             let record_now = recording && (n % every == 0 || n == n_steps);
             let row = data.len();
             if record_now {
-                data.resize(row + width, 0.0);
-                data[row] = t;
+                if sequential {
+                    data.reserve(width);
+                    data.push(t);
+                } else {
+                    data.resize(row + width, 0.0);
+                    data[row] = t;
+                }
             }
             let h = if exact || n + 1 < n_steps { o.h } else { o.t_end - t };
             for (k, (comps, links)) in self.clusters.iter().enumerate() {
@@ -467,7 +478,21 @@ impl System {
                         }
                     }
                 }
-                if record_now {
+                if record_now && sequential {
+                    for &gi in &groups_of[k] {
+                        let g = &groups[gi];
+                        let len = data.len();
+                        debug_assert!(data.capacity() - len >= g.vrs.len(), "reserved for the row");
+                        // SAFETY: `reserve(width)` at the row's start left room for the row's
+                        // remaining values, of which this group's are next; the FMU writes all
+                        // `vrs.len()` of them before it returns OK, and only then are they
+                        // counted as part of `data`.
+                        unsafe {
+                            self.components[g.comp].slave.get_real_into(&g.vrs, data.as_mut_ptr().add(len)).map_err(|e| at(e, t))?;
+                            data.set_len(len + g.vrs.len());
+                        }
+                    }
+                } else if record_now {
                     let dst = &mut data[row..row + width];
                     for &gi in &groups_of[k] {
                         let g = &mut groups[gi];

@@ -214,7 +214,15 @@ fn every_nth_step_and_interleaved_columns_pick_the_full_recordings_rows() {
     let full = car_damper_bump(&car, &damper, 0.5005).simulate(&options(vec!["car.z_b", "car.a_b", "damper.F"], 1)).unwrap();
     assert_eq!(full.steps, 501);
     assert_eq!(full.rows(), 502);
-    // car, damper, car: the car's group has columns 1 and 3
+    // `full` is recorded in place (its groups hold the columns in order: car 1-2, damper 3); so
+    // is every K-th step of it ...
+    for every in [7, 501] {
+        let tr = car_damper_bump(&car, &damper, 0.5005).simulate(&options(vec!["car.z_b", "car.a_b", "damper.F"], every)).unwrap();
+        let picked: Vec<usize> = (0..=501).filter(|n| n % every == 0 || *n == 501).collect();
+        let want: Vec<u64> = picked.iter().flat_map(|&n| full.data[n * 4..n * 4 + 4].to_vec()).map(f64::to_bits).collect();
+        assert_eq!(tr.data.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), want, "every {every}");
+    }
+    // ... and car, damper, car is scattered into zeroed rows (the car's group has columns 1, 3)
     let names = vec!["car.a_b", "damper.F", "car.z_b"];
     for every in [1, 7, 501] {
         let tr = car_damper_bump(&car, &damper, 0.5005).simulate(&options(names.clone(), every)).unwrap();
