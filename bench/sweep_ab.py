@@ -84,6 +84,23 @@ if __name__ == "__main__":
 """
 
 
+def run_tree(name: str, script: Path, old: Path, old_master: Path) -> dict:
+    """Run ``script`` with the ``name`` tree's engine ("old": ``old`` first on the path and
+    ``old_master``; "new": this tree's) and return its JSON line, checked to come from that
+    engine."""
+    env = {**os.environ, "FMU_MASTER": str(C.MASTER)}
+    if name == "old":
+        env["PYTHONPATH"], env["FMU_MASTER"] = str(old), str(old_master)
+    p = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, cwd=C.REPO)
+    if p.returncode:
+        sys.exit(p.stderr[-3000:])
+    s = json.loads(p.stdout.strip().splitlines()[-1])
+    expected = str(old) if name == "old" else str(C.REPO / "python")
+    if not s["engine"].startswith(expected):
+        sys.exit(f"the {name} run imported {s['engine']}, not the engine under {expected}")
+    return s
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("old", type=Path)
@@ -112,16 +129,7 @@ def main() -> int:
     for r in range(a.rounds):
         for name in ("old", "new") if r % 2 == 0 else ("new", "old"):
             step = B.step_cpu_s(load(B.SPEC), C.MASTER, tmp)
-            env = {**os.environ, "FMU_MASTER": str(C.MASTER)}
-            if name == "old":
-                env["PYTHONPATH"], env["FMU_MASTER"] = str(old), str(old_master)
-            p = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, cwd=C.REPO)
-            if p.returncode:
-                sys.exit(p.stderr[-3000:])
-            s = json.loads(p.stdout.strip().splitlines()[-1])
-            expected = str(old) if name == "old" else str(C.REPO / "python")
-            if not s["engine"].startswith(expected):
-                sys.exit(f"the {name} sweep imported {s['engine']}, not the engine under {expected}")
+            s = run_tree(name, script, old, old_master)
             after = B.step_cpu_s(load(B.SPEC), C.MASTER, tmp)
             mean = (step + after) / 2
             ratio = s["wall_s"] / (s["runs"] * steps * mean / a.workers)
@@ -148,16 +156,7 @@ def serial(a, old: Path, old_master: Path, tmp: Path) -> int:
     res: dict[str, list[dict]] = {"old": [], "new": []}
     for r in range(a.rounds):
         for name in ("old", "new") if r % 2 == 0 else ("new", "old"):
-            env = {**os.environ, "FMU_MASTER": str(C.MASTER)}
-            if name == "old":
-                env["PYTHONPATH"], env["FMU_MASTER"] = str(old), str(old_master)
-            p = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, cwd=C.REPO)
-            if p.returncode:
-                sys.exit(p.stderr[-3000:])
-            s = json.loads(p.stdout.strip().splitlines()[-1])
-            expected = str(old) if name == "old" else str(C.REPO / "python")
-            if not s["engine"].startswith(expected):
-                sys.exit(f"the {name} run imported {s['engine']}, not the engine under {expected}")
+            s = run_tree(name, script, old, old_master)
             res[name].append(s)
             C.progress(f"sweep A/B serial round {r + 1}: {name}: {s['runs']} runs, CPU per run: Python "
                        f"{s['python_s_per_run'] * 1e6:.1f} us, master {s['master_s_per_run'] * 1e6:.1f} us")
