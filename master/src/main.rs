@@ -65,7 +65,8 @@ OPTIONS:
   --metrics FILE          write `rows N`, then either `non-finite COMP.VAR VALUE TIME` (the
                           first non-finite recorded value, by column, then time: no metric is
                           computed) or one `metric NAME VALUE` line per --metric, values in
-                          shortest round-trip decimal (FILE `-`: stderr)
+                          shortest round-trip decimal (FILE `-`: stderr; without
+                          --metrics and --quiet, the same lines go to stderr)
   --summary FILE.json     also write the run's summary (steps, wall time of the stepping loop,
                           simulated seconds per wall second) as JSON
   --fmu-cache DIR          extract each FMU once into DIR (keyed by the archive's content:
@@ -288,8 +289,11 @@ fn simulate(args: &[String], loader: &mut Loader) -> Result<Option<Run>, Error> 
     if bad.is_none() {
         metrics::evaluate(&traj, &metric_list, &mut values)?;
     }
-    if let Some(p) = &metrics_file {
-        write_metrics(p, &traj, bad, &metric_list, &values)?;
+    match &metrics_file {
+        Some(p) => write_metrics(p, &traj, bad, &metric_list, &values)?,
+        // metrics asked for but no file: shown with the summary (a sweep passes --metrics)
+        None if !metric_list.is_empty() && !quiet && !loader.batch => write_metrics(&PathBuf::from("-"), &traj, bad, &metric_list, &values)?,
+        None => {}
     }
     let sim = t_end - t0;
     if let Some(p) = &summary {
